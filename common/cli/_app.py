@@ -1,0 +1,23 @@
+"""Assembly of the typer application."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(
+    name="plumeforge",
+    help="Evolve robot odour-search strategies on a fast filament-plume simulator.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+
+bench_app = typer.Typer(help="Benchmarks that print their figures.", no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    # Importing the command modules registers their commands on `app`.
+    from common.cli import _sim_commands  # noqa: F401
+
+    app()
