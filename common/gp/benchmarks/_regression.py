@@ -73,9 +73,9 @@ def _predict(sym: npt.NDArray[np.int32], par: FArr, ops: npt.NDArray[np.int64],
                 stack[top, k] = x[k, 0] if op == 8 else (x[k, 1] if op == 9 else par[i, 0])
             top += 1
             continue
-        top -= 1  # first child at top - 1, second at top
+        top -= 1  # reverse scan: the first child was pushed last (at top), the second below
         for k in range(m):
-            a, b = stack[top - 1, k], stack[top, k]
+            a, b = stack[top, k], stack[top - 1, k]
             if op == 0:
                 v = a + b
             elif op == 1:
