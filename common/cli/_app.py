@@ -19,5 +19,6 @@ def main() -> None:
     """Console-script entry point."""
     # Importing the command modules registers their commands on `app`.
     from common.cli import _sim_commands  # noqa: F401
+    from common.cli import _gp_commands  # noqa: F401
 
     app()

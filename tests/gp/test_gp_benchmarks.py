@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+
 import numpy as np
 import pytest
-from gp_strategies import PSETS, trees
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from common.gp import Genome, Node, ant_primitives, genome_from_nodes, genome_nodes
 from common.gp.benchmarks import AntProblem, RegressionProblem, load_trail, predict
+from tests.gp.gp_strategies import PSETS, trees
 
 ANT = ant_primitives()
 
@@ -78,6 +81,23 @@ def test_ant_kernel_matches_reference(data: st.DataObject, trail: str) -> None:
     assert problem.evaluate([g])[0] == _reference_ant(g, trail, problem.max_steps)
 
 
+def _exp(v: float) -> float:
+    try:
+        return math.exp(v)
+    except OverflowError:
+        return math.inf
+
+
+def _libm(f: Callable[[float], float], a: np.ndarray) -> np.ndarray:
+    out = []
+    for v in a:
+        try:
+            out.append(f(v))
+        except ValueError:  # sin(±inf), cos(±inf): NaN, as in the kernel
+            out.append(math.nan)
+    return np.array(out)
+
+
 def _reference_predict(names: list[Node], x: np.ndarray) -> np.ndarray:
     pos = 0
 
@@ -95,9 +115,10 @@ def _reference_predict(names: list[Node], x: np.ndarray) -> np.ndarray:
             return {
                 "add": lambda: a + b, "sub": lambda: a - b, "mul": lambda: a * b,
                 "div": lambda: np.where(b == 0, 1.0, a / np.where(b == 0, 1.0, b)),
-                "sin": lambda: np.sin(a), "cos": lambda: np.cos(a), "exp": lambda: np.exp(a),
-                "lnmod": lambda: np.where(a == 0, 0.0,
-                                          np.log(np.abs(np.where(a == 0, 1.0, a)))),
+                # scalar libm, as the kernel uses (numpy's SIMD sin may differ by an ulp)
+                "sin": lambda: _libm(math.sin, a), "cos": lambda: _libm(math.cos, a),
+                "exp": lambda: _libm(_exp, a),
+                "lnmod": lambda: _libm(lambda v: 0.0 if v == 0 else math.log(abs(v)), a),
             }[s]()
 
     return ev()

@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-from gp_strategies import PSETS, trees
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +23,7 @@ from common.gp import (
     ramped_half_and_half,
     validate,
 )
+from tests.gp.gp_strategies import PSETS, trees
 
 
 @settings(max_examples=60, deadline=None)

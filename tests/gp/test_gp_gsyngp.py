@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from gp_strategies import pset_and_pair, trees
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +23,7 @@ from common.gp import (
     merge_rows,
     osl_primitives,
 )
+from tests.gp.gp_strategies import pset_and_pair, trees
 
 Case = tuple[PrimitiveSet, Genome, Genome]
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from gp_strategies import PSETS, deep_tree, pset_and_pair, trees
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,6 +20,7 @@ from common.gp import (
     tournament,
     validate,
 )
+from tests.gp.gp_strategies import PSETS, deep_tree, pset_and_pair, trees
 
 
 @settings(max_examples=150, deadline=None)

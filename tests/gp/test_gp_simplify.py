@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from gp_strategies import PSETS, trees
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from common.gp import Genome, Node, ant_primitives, genome_from_nodes, simplify, validate
 from common.gp.benchmarks import AntProblem, ant_trace, predict
+from tests.gp.gp_strategies import PSETS, trees
 
 ANT = ant_primitives()
 

@@ -1,0 +1,67 @@
+"""GP commands: the classic-benchmark campaign that validates the engine."""
+
+from __future__ import annotations
+
+import json
+import statistics
+from typing import Annotated
+
+import typer
+
+from common.cli._app import app
+
+_PROBLEMS = ("santa_fe", "los_altos", "koza1", "koza3", "paige1", "keijzer12")
+_ALGORITHMS = ("sgp", "g1", "gr", "gh")
+
+
+def _choice(value: str, allowed: tuple[str, ...], hint: str) -> str:
+    if value not in allowed:
+        raise typer.BadParameter(f"{value!r} is not one of {', '.join(allowed)}",
+                                 param_hint=hint)
+    return value
+
+
+@app.command("gp-benchmark")
+def gp_benchmark(
+    problem: Annotated[str, typer.Option("--problem", help="|".join(_PROBLEMS))] = "santa_fe",
+    algorithm: Annotated[str, typer.Option("--algorithm", help="|".join(_ALGORITHMS))] = "g1",
+    trials: Annotated[int, typer.Option("--trials", min=1, help="independent trials")] = 10,
+    generations: Annotated[int, typer.Option("--generations", min=0,
+                                             help="generations after the initial one")] = 100,
+    population: Annotated[int, typer.Option("--population", min=10)] = 500,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="trial i uses seed+i")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="one JSON object per trial")] = False,
+) -> None:
+    """Run SGP or a GSynGP variant on a GP benchmark; print per-trial results and medians.
+
+    The same --seed gives every algorithm the same trial seeds (and the same
+    regression datasets), as the thesis's paired comparisons need.
+    """
+    from common.gp.benchmarks import run_trial
+
+    _choice(problem, _PROBLEMS, "--problem")
+    _choice(algorithm, _ALGORITHMS, "--algorithm")
+    rows = []
+    for i in range(trials):
+        r = run_trial(problem, algorithm, generations, population, seed + i)  # type: ignore[arg-type]
+        row = {"trial": i, "seed": seed + i, "best_train": r.best_train,
+               "best_test": r.best_test, "mean_final_size": round(r.mean_final_size, 2),
+               "best_size": r.best_size, "mean_steps": round(r.mean_steps, 3),
+               "wall_s": round(r.wall_s, 2)}
+        rows.append(row)
+        if as_json:
+            typer.echo(json.dumps(row))
+        else:
+            test = "" if r.best_test is None else f"  test {r.best_test:.6g}"
+            typer.echo(f"trial {i} seed {seed + i}: best train {r.best_train:.6g}{test}  "
+                       f"mean final size {r.mean_final_size:.1f}  ({r.wall_s:.1f} s)")
+    tests = [r["best_test"] for r in rows if r["best_test"] is not None]
+    summary = {
+        "problem": problem, "algorithm": algorithm, "trials": trials,
+        "generations": generations, "population": population, "seed": seed,
+        "median_best_train": statistics.median(r["best_train"] for r in rows),
+        "median_best_test": statistics.median(tests) if tests else None,
+        "median_mean_final_size": statistics.median(r["mean_final_size"] for r in rows),
+        "wall_s": round(sum(r["wall_s"] for r in rows), 2),
+    }
+    typer.echo(json.dumps(summary))
