@@ -1,0 +1,5 @@
+"""Measurements printed by `plumeforge bench ...` and the scripts in bench/."""
+
+from common.benchmarking._sim import bench_sim
+
+__all__ = ["bench_sim"]

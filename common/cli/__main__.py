@@ -1,0 +1,5 @@
+"""`python -m common.cli` runs the plumeforge command line."""
+
+from common.cli import main
+
+main()

@@ -1,0 +1,80 @@
+"""Loading environment configs from YAML with errors a person can act on."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from common.config._environment import EnvironmentConfig
+
+__all__ = [
+    "ConfigError",
+    "environment_names",
+    "environments_dir",
+    "format_validation_error",
+    "load_environment",
+    "parse_environment",
+]
+
+
+class ConfigError(ValueError):
+    """A config file or mapping that does not validate; the message names every bad field."""
+
+
+def environments_dir() -> Path:
+    """The folder of the bundled environment YAML files (configs/environments)."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        candidate = parent / "configs" / "environments"
+        if candidate.is_dir():
+            return candidate
+    raise ConfigError("configs/environments not found next to the installed package")
+
+
+def environment_names() -> list[str]:
+    """Names of the bundled environments (file stems)."""
+    return sorted(p.stem for p in environments_dir().glob("*.yaml"))
+
+
+def format_validation_error(err: ValidationError, source: str) -> str:
+    """One line per problem: `source: field.path = value: what is allowed`."""
+    lines = []
+    for e in err.errors():
+        path = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        value = e.get("input")
+        shown = "missing" if e["type"] == "missing" else repr(value)
+        if isinstance(value, dict):
+            shown = "{...}"
+        lines.append(f"{source}: {path} = {shown}: {e['msg']}")
+    return "\n".join(lines)
+
+
+def parse_environment(data: dict[str, Any], source: str = "<config>") -> EnvironmentConfig:
+    """Validate a mapping into an EnvironmentConfig or raise ConfigError."""
+    try:
+        return EnvironmentConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err, source)) from None
+
+
+def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
+    """Load a bundled environment by name (``stable``) or any YAML file by path."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = environments_dir() / f"{name_or_path}.yaml"
+        if not path.is_file():
+            bundled = ", ".join(environment_names())
+            raise ConfigError(f"unknown environment {str(name_or_path)!r}; bundled: {bundled}")
+    if not path.is_file():
+        raise ConfigError(f"environment file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    data.setdefault("name", path.stem)
+    return parse_environment(data, str(path))

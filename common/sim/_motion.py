@@ -1,0 +1,91 @@
+"""Low-level motion: drive a robot one step towards its goal (thesis 4.1).
+
+The robot is a disc (radius 0.08 m) driven differentially at up to 0.5 m/s,
+without friction, acceleration or actuator noise. A differential drive with
+0.5 m/s wheels 0.16 m apart turns at 6.25 rad/s, i.e. π rad within one 0.5 s
+step, so the robot is taken to face its direction of motion at once; this is
+what makes "0.5 m at 0.5 m/s" last exactly 2 steps, as the thesis states.
+
+The direction comes from a potential field: unit attraction to the goal plus
+Khatib repulsion η(1/d − 1/d0)/d² from every laser beam (fan of
+`laser_beams` over `laser_fov_rad` centred on the goal direction) that sees a
+wall or obstacle closer than d0 (the robot's `influence_m`, from its
+surface). A step never ends with the disc overlapping a wall or obstacle: a
+blocked step is shortened by bisection, or not taken at all.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from common.sim._geometry import clearance, raycast
+from common.sim._tape import World
+
+__all__ = ["REPULSION_M2", "drive_step", "motion_budget"]
+
+REPULSION_M2 = 0.02  # η of the repulsive potential, m² per beam
+
+
+@njit(cache=True, inline="always")
+def motion_budget(distance_m: float, world: World, dt_s: float) -> int:
+    """Steps a motion of `distance_m` may last: enough at full speed, plus 2 for detours."""
+    return int(math.ceil(abs(distance_m) / (world.max_speed_mps * dt_s) - 1e-9)) + 2
+
+
+@njit(cache=True, inline="always")
+def _direction(world: World, x: float, y: float, ux: float, uy: float) -> tuple[float, float]:
+    """Potential-field direction from the goal's unit vector (ux, uy)."""
+    if clearance(world, x, y) - world.robot_radius_m >= world.influence_m:
+        return ux, uy  # no beam can see anything closer than d0: straight to the goal
+    fx = ux
+    fy = uy
+    d0 = world.influence_m
+    for b in range(world.laser_beams):  # beam b: the goal direction rotated by its offset
+        bx = ux * world.beam_cos[b] - uy * world.beam_sin[b]
+        by = ux * world.beam_sin[b] + uy * world.beam_cos[b]
+        d = raycast(world, x, y, bx, by, world.laser_range_m) - world.robot_radius_m
+        if d < d0:
+            d = max(d, 1e-3)
+            rep = REPULSION_M2 * (1.0 / d - 1.0 / d0) / (d * d)
+            fx -= rep * bx
+            fy -= rep * by
+    norm = math.sqrt(fx * fx + fy * fy)
+    if norm < 1e-9:
+        return ux, uy
+    return fx / norm, fy / norm
+
+
+@njit(cache=True, inline="always")
+def drive_step(world: World, x: float, y: float, gx: float, gy: float,
+               dt_s: float) -> tuple[float, float, float, float, bool]:
+    """One step towards (gx, gy).
+
+    Returns the new x, y, the unit heading (hx, hy) of the step and whether the
+    robot arrived at the goal.
+    """
+    dx = gx - x
+    dy = gy - y
+    dist = math.sqrt(dx * dx + dy * dy)
+    if dist < 1e-9:
+        return x, y, 1.0, 0.0, True
+    step = min(dist, world.max_speed_mps * dt_s)
+    ux = dx / dist
+    uy = dy / dist
+    ex, ey = _direction(world, x, y, ux, uy)
+    r = world.robot_radius_m
+    nx = x + step * ex
+    ny = y + step * ey
+    if clearance(world, nx, ny) >= r:
+        arrived = step == dist and ex == ux and ey == uy
+        return nx, ny, ex, ey, arrived
+    lo = 0.0  # bisection on the step length: lo is known safe
+    hi = step
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        if clearance(world, x + mid * ex, y + mid * ey) >= r:
+            lo = mid
+        else:
+            hi = mid
+    return x + lo * ex, y + lo * ey, ex, ey, False

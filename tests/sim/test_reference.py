@@ -1,0 +1,78 @@
+"""Numba kernels equal the slow NumPy reference on small cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from common.sim import (
+    BOUNDARY_INFLOW,
+    BOUNDARY_NEUMANN,
+    advance_filaments,
+    concentration_at,
+    generate_instance,
+    interpolate_wind,
+    wind_substep,
+)
+from tests.conftest import environment
+from tests.sim import reference
+
+
+@pytest.mark.parametrize("boundary", [BOUNDARY_INFLOW, BOUNDARY_NEUMANN])
+def test_wind_substep_equals_reference(boundary: int) -> None:
+    rng = np.random.default_rng(7)
+    u = 1.0 + 0.3 * rng.standard_normal((6, 7))
+    v = 0.3 * rng.standard_normal((6, 7))
+    out_u, out_v = np.empty_like(u), np.empty_like(v)
+    wind_substep(u, v, out_u, out_v, 2.0, 8.0, 0.1, 1.0, 0.0, boundary)
+    ref_u, ref_v = reference.wind_substep(u, v, 2.0, 8.0, 0.1, (1.0, 0.0),
+                                          boundary == BOUNDARY_INFLOW)
+    np.testing.assert_allclose(out_u, ref_u, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(out_v, ref_v, rtol=0, atol=1e-13)
+    assert not np.allclose(out_u, u)  # the step did change the field
+
+
+def test_interpolation_equals_reference_and_hits_vertices() -> None:
+    rng = np.random.default_rng(3)
+    u, v = rng.standard_normal((5, 5)), rng.standard_normal((5, 5))
+    for x, y in rng.uniform(-1, 41, (200, 2)):
+        got = interpolate_wind(u, v, 10.0, x, y)
+        np.testing.assert_allclose(got, reference.interpolate(u, v, 10.0, x, y), atol=1e-12)
+    assert interpolate_wind(u, v, 10.0, 20.0, 30.0) == (u[3, 2], v[3, 2])
+
+
+def test_filament_step_equals_reference() -> None:
+    rng = np.random.default_rng(11)
+    n = 40
+    x, y = rng.uniform(0, 40, n), rng.uniform(0, 40, n)
+    r2 = rng.uniform(1e-3, 1.0, n)
+    u = 1.0 + 0.2 * rng.standard_normal((5, 5))
+    v = 0.2 * rng.standard_normal((5, 5))
+    noise = rng.standard_normal((n, 3))
+    ref = reference.filament_step(x, y, r2, u, v, 10.0, 0.5, 0.02, 0.05, 0.075, noise)
+    advance_filaments(x, y, r2, n, u, v, 10.0, 0.5, 0.02, 0.05, 0.075, noise)
+    for got, want in zip((x, y, r2), ref, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_concentration_equals_reference_within_cutoff() -> None:
+    """Tape concentration vs the uncut sum: |error| ≤ n_filaments × cutoff."""
+    cutoff = 1e-3
+    inst = generate_instance(environment("meandering"), 5)
+    tape = inst.tape
+    rng = np.random.default_rng(0)
+    checked = 0
+    for frame in (0, 300, 1200):
+        a, b = tape.offsets[frame], tape.offsets[frame + 1]
+        fx, fy, fr = (arr[a:b].astype(np.float64) for arr in (tape.fil_x, tape.fil_y, tape.fil_r))
+        q = tape.fil_peak[a:b].astype(np.float64) * math.sqrt(8 * math.pi**3) * fr**3
+        near = np.stack([fx, fy], 1)[:10] + rng.normal(0, 0.5, (min(10, b - a), 2))
+        points = np.concatenate([near, rng.uniform(0, 40, (20, 2))])
+        for px, py in points:
+            want = reference.concentration(fx, fy, fr, q, px, py)
+            got = concentration_at(tape, frame, px, py)
+            assert abs(got - want) <= (b - a) * cutoff + 1e-6 * want
+            checked += want > 10.0
+    assert checked > 5  # some points were inside the plume, above the detection threshold
