@@ -18,7 +18,9 @@ app.add_typer(bench_app, name="bench")
 def main() -> None:
     """Console-script entry point."""
     # Importing the command modules registers their commands on `app`.
-    from common.cli import _sim_commands  # noqa: F401
-    from common.cli import _gp_commands  # noqa: F401
+    from common.cli import (
+        _gp_commands,  # noqa: F401
+        _sim_commands,  # noqa: F401
+    )
 
     app()
