@@ -42,6 +42,9 @@ def gp_benchmark(
     _choice(problem, _PROBLEMS, "--problem")
     _choice(algorithm, _ALGORITHMS, "--algorithm")
     rows = []
+    train: list[float] = []
+    tests: list[float] = []
+    sizes: list[float] = []
     for i in range(trials):
         r = run_trial(problem, algorithm, generations, population, seed + i)  # type: ignore[arg-type]
         row = {"trial": i, "seed": seed + i, "best_train": r.best_train,
@@ -49,19 +52,22 @@ def gp_benchmark(
                "best_size": r.best_size, "mean_steps": round(r.mean_steps, 3),
                "wall_s": round(r.wall_s, 2)}
         rows.append(row)
+        train.append(r.best_train)
+        sizes.append(round(r.mean_final_size, 2))
+        if r.best_test is not None:
+            tests.append(r.best_test)
         if as_json:
             typer.echo(json.dumps(row))
         else:
             test = "" if r.best_test is None else f"  test {r.best_test:.6g}"
             typer.echo(f"trial {i} seed {seed + i}: best train {r.best_train:.6g}{test}  "
                        f"mean final size {r.mean_final_size:.1f}  ({r.wall_s:.1f} s)")
-    tests = [r["best_test"] for r in rows if r["best_test"] is not None]
     summary = {
         "problem": problem, "algorithm": algorithm, "trials": trials,
         "generations": generations, "population": population, "seed": seed,
-        "median_best_train": statistics.median(r["best_train"] for r in rows),
+        "median_best_train": statistics.median(train),
         "median_best_test": statistics.median(tests) if tests else None,
-        "median_mean_final_size": statistics.median(r["mean_final_size"] for r in rows),
-        "wall_s": round(sum(r["wall_s"] for r in rows), 2),
+        "median_mean_final_size": statistics.median(sizes),
+        "wall_s": round(sum(float(r["wall_s"] or 0.0) for r in rows), 2),
     }
     typer.echo(json.dumps(summary))

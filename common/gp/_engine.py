@@ -79,7 +79,8 @@ class GPEngine:
         return GPState(config=state.config, pset_name=state.pset_name,
                        generation=state.generation + 1, population=population, fitness=fit,
                        pending=tuple(pending), rng_state=dict(rng.bit_generator.state),
-                       evaluations=state.evaluations + f.shape[0], mean_steps=mean_steps)
+                       evaluations=state.evaluations + f.shape[0], mean_steps=mean_steps,
+                       extra=dict(state.extra))
 
     def _check(self, state: GPState) -> None:
         if state.config != self.config.to_dict() or state.pset_name != self.pset.name:

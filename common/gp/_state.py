@@ -33,7 +33,8 @@ class GPState:
     ``pending`` is what :meth:`GPEngine.ask` returns; ``rng_state`` is the
     numpy PCG64 state that the next :meth:`GPEngine.tell` continues from.
     ``mean_steps`` is the mean number of GSynGP steps per crossover in the
-    breeding of ``pending`` (0 for SGP), thesis 3.2.2.3.
+    breeding of ``pending`` (0 for SGP), thesis 3.2.2.3. ``extra`` is free-form
+    JSON-ready metadata (e.g. a coordinator's run id) that ``tell`` carries forward.
     """
 
     config: dict[str, Any]
