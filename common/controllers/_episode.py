@@ -1,0 +1,113 @@
+"""Running one episode of a compiled controller on an instance (Python side)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.controllers._compile import CompiledController
+from common.controllers._kernel import (
+    CROSS_N,
+    CROSS_S,
+    DOWN_N,
+    DOWN_S,
+    F_COLUMNS,
+    HX,
+    HY,
+    I_COLUMNS,
+    LAST_ODOUR,
+    N_NSO,
+    N_SO,
+    SUCCESS,
+    UP_N,
+    UP_S,
+    X,
+    Y,
+    run_episode_kernel,
+)
+from common.controllers._random import MAX_ROBOTS
+from common.sim import EnvironmentInstance
+
+__all__ = ["EpisodeResult", "run_episode"]
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """What one episode returns, per robot where it is an array.
+
+    `up_*`, `cross_*`, `down_*` are the summed displacement components (m)
+    upwind, crosswind and downwind on steps sensing (`_s`) and not sensing
+    odour (`_n`); `n_so`/`n_nso` count those steps.
+    """
+
+    dt_s: float
+    steps_run: int
+    success_step: np.ndarray  # int64 [n], −1 = did not reach the source
+    final_distance_m: np.ndarray  # float64 [n], to the nearest source
+    n_so: np.ndarray
+    n_nso: np.ndarray
+    up_s: np.ndarray
+    cross_s: np.ndarray
+    down_s: np.ndarray
+    up_n: np.ndarray
+    cross_n: np.ndarray
+    down_n: np.ndarray
+    trajectory: np.ndarray | None  # float32 [steps + 1, n, 3]: x, y, sensing
+
+    @property
+    def success_any(self) -> bool:
+        return bool((self.success_step >= 0).any())
+
+    @property
+    def success_all(self) -> bool:
+        return bool((self.success_step >= 0).all())
+
+    def search_time_s(self, team_rule: str) -> float:
+        """Search duration: until the first ('any') or last ('all') arrival, else the limit."""
+        found = self.success_step[self.success_step >= 0]
+        if team_rule == "any" and found.size:
+            return float(found.min() * self.dt_s)
+        if team_rule == "all" and found.size == self.success_step.size:
+            return float(found.max() * self.dt_s)
+        return float(self.steps_run * self.dt_s)
+
+
+def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: np.ndarray,
+                seed: int, stop_on_first: bool = False, record: bool = False) -> EpisodeResult:
+    """Run `ctl` on every robot of `poses` [n, 3] (x, y, heading) over the instance.
+
+    `stop_on_first` ends the episode when any robot reaches the source
+    (validation); otherwise it runs until all have, or the time limit.
+    """
+    n = poses.shape[0]
+    if not 1 <= n <= MAX_ROBOTS:
+        raise ValueError(f"robots must be in [1, {MAX_ROBOTS}], got {n}")
+    n_steps = instance.config.n_steps
+    fs = np.zeros((n, F_COLUMNS))
+    fs[:, X] = poses[:, 0]
+    fs[:, Y] = poses[:, 1]
+    fs[:, HX] = np.cos(poses[:, 2])
+    fs[:, HY] = np.sin(poses[:, 2])
+    fs[:, LAST_ODOUR] = -1e30
+    ist = np.zeros((n, I_COLUMNS), dtype=np.int64)
+    ist[:, SUCCESS] = -1
+    snap = np.zeros((n, 3))
+    traj = np.zeros((n_steps + 1 if record else 0, n, 3), dtype=np.float32)
+    steps = run_episode_kernel(ctl, instance.tape, instance.world, fs, ist, snap, traj,
+                               n_steps, np.uint64(seed & 0xFFFFFFFFFFFFFFFF), stop_on_first,
+                               record)
+    success = ist[:, SUCCESS].copy()
+    if record:
+        for r in range(n):  # a robot that stopped keeps its last pose in the remaining rows
+            last = success[r] if success[r] >= 0 else steps
+            traj[last + 1:, r] = traj[last, r]
+    src = instance.tape.sources
+    final = np.sqrt(((fs[:, None, X:Y + 1] - src[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    return EpisodeResult(
+        dt_s=instance.config.dt_s, steps_run=int(steps), success_step=success,
+        final_distance_m=final, n_so=fs[:, N_SO].copy(), n_nso=fs[:, N_NSO].copy(),
+        up_s=fs[:, UP_S].copy(), cross_s=fs[:, CROSS_S].copy(), down_s=fs[:, DOWN_S].copy(),
+        up_n=fs[:, UP_N].copy(), cross_n=fs[:, CROSS_N].copy(), down_n=fs[:, DOWN_N].copy(),
+        trajectory=traj if record else None,
+    )

@@ -1,0 +1,299 @@
+"""The episode kernel: N robots sharing one compiled tree controller (thesis 4.2, 5.2).
+
+Semantics (docs/controllers.md has the full table):
+- Every step each robot senses (gas low-pass, anemometer); a robot within
+  the success radius stops there.
+- A robot with no motion running walks its tree from where it left off:
+  `SO`, `HSO(t)`, `Neighbours(nt, r)` run their first child when true, else
+  the second; `Progn` runs both. The first terminal reached starts a motion;
+  the walk resumes after it once the motion ends, and when the tree finishes
+  it restarts at the root. Perceptions are read when their node is reached.
+- A motion lasts the steps its distance needs at 0.5 m/s (at least one) and
+  ends early on arrival. `spiral` runs its segments one after the other and
+  checks its termination before each one (before the first one too, so a
+  spiral whose condition already holds stands still for one step).
+- Teammates are seen as they were at the start of the step, so the robots'
+  order never matters.
+
+Randomness comes from `episode_uniform(seed, step, robot, slot)`; slot 0 is
+the ±45° offset of a motion, slot 1 the crosswind side on a tie.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from common.controllers._compile import CompiledController
+from common.controllers._random import episode_uniform
+from common.sim import PlumeTape, World
+from common.sim._jit import hot_kernel
+from common.sim._motion import drive_step, motion_budget
+from common.sim._scripted import near_source
+from common.sim._sensing import anemometer, concentration_at, sensor_output, sensor_update
+
+__all__ = ["F_COLUMNS", "I_COLUMNS", "MOTION_NONE", "run_episode_kernel"]
+
+# float state columns
+(X, Y, HX, HY, GAS, LAST_ODOUR, GX, GY, SDX, SDY, DIS_INC, TERM_T, N_SO, N_NSO, UP_S,
+ CROSS_S, DOWN_S, UP_N, CROSS_N, DOWN_N, SENSING) = range(21)
+F_COLUMNS = 21
+# int state columns
+NODE, MOTION, LEFT, SEG, SEG_TOTAL, TERM, SUCCESS = range(7)
+I_COLUMNS = 7
+MOTION_NONE, MOTION_MOVE, MOTION_SPIRAL_RUN, MOTION_SPIRAL_NEXT = range(4)
+TERM_C, TERM_SO, TERM_PL, TERM_HSO = range(4)
+NT_ALL, NT_SO, NT_NSO = range(3)
+_NEVER = -1e30
+_OFFSET = math.pi / 4  # wander / moveRandom offsets are U[−45°, 45°]
+_COS60 = 0.5
+_SIN60 = math.sqrt(3.0) / 2.0
+_WANDER_M = 0.5
+_SPIRAL_FIRST_M = 0.5
+_SPIRAL_SEGMENTS = 6
+
+
+@njit(cache=True, inline="always")
+def _teammate_stats(fs: np.ndarray, snap: np.ndarray, r: int, nt: int,
+                    radius: float) -> tuple[int, float, float]:
+    """Count and centre of mass of the teammates of type nt within radius of robot r."""
+    n = snap.shape[0]
+    count = 0
+    sx = 0.0
+    sy = 0.0
+    for k in range(n):
+        if k == r:
+            continue
+        if nt == NT_SO and snap[k, 2] == 0.0:
+            continue
+        if nt == NT_NSO and snap[k, 2] != 0.0:
+            continue
+        dx = snap[k, 0] - fs[r, X]
+        dy = snap[k, 1] - fs[r, Y]
+        if dx * dx + dy * dy <= radius * radius:
+            count += 1
+            sx += snap[k, 0]
+            sy += snap[k, 1]
+    if count == 0:
+        return 0, 0.0, 0.0
+    return count, sx / count, sy / count
+
+
+@njit(cache=True, inline="always")
+def _perception(op: int, p: np.ndarray, fs: np.ndarray, snap: np.ndarray, r: int,
+                now: float) -> bool:
+    if op == 0:  # SO()
+        return fs[r, SENSING] != 0.0
+    if op == 1:  # HSO(t): odour sensed within the last t s
+        return now - fs[r, LAST_ODOUR] <= p[0]
+    count, _, _ = _teammate_stats(fs, snap, r, int(p[0]), p[1])  # Neighbours(nt, r)
+    return count > 0
+
+
+@njit(cache=True, inline="always")
+def _term_holds(term: int, t: float, fs: np.ndarray, r: int, now: float) -> bool:
+    if term == TERM_SO:
+        return fs[r, SENSING] != 0.0
+    if term == TERM_PL:  # plume lost for longer than t s
+        return now - fs[r, LAST_ODOUR] > t
+    if term == TERM_HSO:
+        return now - fs[r, LAST_ODOUR] <= t
+    return False
+
+
+@njit(cache=True, inline="always")
+def _set_goal(fs: np.ndarray, ist: np.ndarray, r: int, dx: float, dy: float, length: float,
+              world: World, dt: float) -> None:
+    """Goal `length` m along the unit (dx, dy); lasts at least one step."""
+    fs[r, GX] = fs[r, X] + length * dx
+    fs[r, GY] = fs[r, Y] + length * dy
+    ist[r, LEFT] = max(1, motion_budget(length, world, dt))
+
+
+@njit(cache=True, inline="always")
+def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.ndarray,
+                    snap: np.ndarray, r: int, step: int, seed: int, tape: PlumeTape,
+                    world: World) -> None:
+    op = ctl.op[node]
+    p = ctl.par[node]
+    dt = tape.dt_s
+    wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
+    speed = math.sqrt(wu * wu + wv * wv)
+    if speed > 1e-9:
+        ux, uy = -wu / speed, -wv / speed  # upwind unit vector
+    else:
+        ux, uy = fs[r, HX], fs[r, HY]
+    ist[r, MOTION] = MOTION_MOVE
+    if op == 15:  # spiral(dis_inc, iters, term): segments start in _next_segment
+        ist[r, MOTION] = MOTION_SPIRAL_NEXT
+        ist[r, SEG] = 0
+        ist[r, SEG_TOTAL] = _SPIRAL_SEGMENTS * max(0, int(round(p[1])))
+        ist[r, TERM] = int(p[2])
+        fs[r, DIS_INC] = p[0]
+        fs[r, TERM_T] = p[3]
+        fs[r, SDX] = fs[r, HX]
+        fs[r, SDY] = fs[r, HY]
+        return
+    if op == 14:  # moveUpwind(d): straight upwind, downwind for d < 0
+        _set_goal(fs, ist, r, ux, uy, p[0], world, dt)
+        return
+    if op == 16 or op == 17:  # moveTowards / moveAway(nt, d, r)
+        count, cx, cy = _teammate_stats(fs, snap, r, int(p[0]), p[2])
+        dx = cx - fs[r, X]
+        dy = cy - fs[r, Y]
+        dist = math.sqrt(dx * dx + dy * dy)
+        if count == 0 or dist < 1e-9:
+            _set_goal(fs, ist, r, 1.0, 0.0, 0.0, world, dt)  # stand still one step
+            return
+        sign = 1.0 if op == 16 else -1.0
+        _set_goal(fs, ist, r, sign * dx / dist, sign * dy / dist, p[1], world, dt)
+        return
+    # the random-offset motions: wander*(), moveRandom(d)
+    if op == 10:
+        bx, by, length = ux, uy, _WANDER_M
+    elif op == 12:
+        bx, by, length = -ux, -uy, _WANDER_M
+    elif op == 11:  # crosswind: the perpendicular nearer the heading, ties at random
+        bx, by, length = -uy, ux, _WANDER_M
+        side = bx * fs[r, HX] + by * fs[r, HY]
+        if side < -1e-9 or (abs(side) <= 1e-9 and episode_uniform(seed, step, r, 1) < 0.5):
+            bx, by = -bx, -by
+    else:  # moveRandom(d): along the current heading
+        bx, by, length = fs[r, HX], fs[r, HY], p[0]
+    a = (2.0 * episode_uniform(seed, step, r, 0) - 1.0) * _OFFSET
+    ca = math.cos(a)
+    sa = math.sin(a)
+    _set_goal(fs, ist, r, ca * bx - sa * by, sa * bx + ca * by, length, world, dt)
+
+
+@njit(cache=True, inline="always")
+def _next_segment(fs: np.ndarray, ist: np.ndarray, r: int, now: float, world: World,
+                  dt: float) -> bool:
+    """Start the spiral's next segment; False when the spiral is over instead."""
+    seg = ist[r, SEG]
+    if seg >= ist[r, SEG_TOTAL] or _term_holds(ist[r, TERM], fs[r, TERM_T], fs, r, now):
+        ist[r, MOTION] = MOTION_NONE
+        if seg == 0:  # halted before moving: the robot stands still for one step
+            ist[r, MOTION] = MOTION_MOVE
+            _set_goal(fs, ist, r, 1.0, 0.0, 0.0, world, dt)
+            return True
+        return False
+    if seg > 0:  # rectilinear spiral: each segment turns 60° left of the previous one
+        dx, dy = fs[r, SDX], fs[r, SDY]
+        fs[r, SDX] = _COS60 * dx - _SIN60 * dy
+        fs[r, SDY] = _SIN60 * dx + _COS60 * dy
+    length = _SPIRAL_FIRST_M + (seg % _SPIRAL_SEGMENTS) * fs[r, DIS_INC]
+    _set_goal(fs, ist, r, fs[r, SDX], fs[r, SDY], length, world, dt)
+    ist[r, SEG] = seg + 1
+    ist[r, MOTION] = MOTION_SPIRAL_RUN
+    return True
+
+
+@njit(cache=True, inline="always")
+def _decide(ctl: CompiledController, fs: np.ndarray, ist: np.ndarray, snap: np.ndarray,
+            r: int, step: int, seed: int, tape: PlumeTape, world: World) -> None:
+    """Run the interpreter until robot r has a motion for this step."""
+    now = step * tape.dt_s
+    for _ in range(4 * ctl.op.shape[0] + 8):  # every pass either starts a motion or moves on
+        if ist[r, MOTION] == MOTION_SPIRAL_NEXT and _next_segment(fs, ist, r, now, world,
+                                                                   tape.dt_s):
+            return
+        node = ist[r, NODE]
+        while ctl.second[node] >= 0:  # a function: evaluate and descend
+            if ctl.op[node] == 2 or _perception(ctl.op[node], ctl.par[node], fs, snap, r, now):
+                node = node + 1
+            else:
+                node = ctl.second[node]
+        nxt = ctl.cont[node]
+        ist[r, NODE] = nxt if nxt >= 0 else 0
+        _start_terminal(node, ctl, fs, ist, snap, r, step, seed, tape, world)
+        if ist[r, MOTION] == MOTION_MOVE:
+            return
+    ist[r, MOTION] = MOTION_MOVE  # unreachable in a valid tree; stand still
+    _set_goal(fs, ist, r, 1.0, 0.0, 0.0, world, tape.dt_s)
+
+
+@njit(cache=True, inline="always")
+def _account(fs: np.ndarray, r: int, x0: float, y0: float, ux: float, uy: float,
+             sensing: bool) -> None:
+    """Split the step's displacement into upwind / crosswind / downwind (for F3)."""
+    dx = fs[r, X] - x0
+    dy = fs[r, Y] - y0
+    along = dx * ux + dy * uy  # = d·cos θ_u
+    cross = abs(dx * uy - dy * ux)  # = d·max(cos θ_x, 0) for the nearer crosswind side
+    if sensing:
+        fs[r, UP_S] += max(along, 0.0)
+        fs[r, CROSS_S] += cross
+        fs[r, DOWN_S] += max(-along, 0.0)
+    else:
+        fs[r, UP_N] += max(along, 0.0)
+        fs[r, CROSS_N] += cross
+        fs[r, DOWN_N] += max(-along, 0.0)
+
+
+@hot_kernel
+def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, fs: np.ndarray,
+                       ist: np.ndarray, snap: np.ndarray, traj: np.ndarray, n_steps: int,
+                       seed: int, stop_on_first: bool, record: bool) -> int:
+    """Run the episode in place on the state arrays; returns the number of steps run.
+
+    `fs` [n, F_COLUMNS] and `ist` [n, I_COLUMNS] hold the robots' state (x, y,
+    heading set by the caller, the rest zero; LAST_ODOUR = −1e30, SUCCESS = −1);
+    `snap` [n, 3] is scratch; `traj` [n_steps + 1, n, 3] is written when record.
+    """
+    n = fs.shape[0]
+    dt = tape.dt_s
+    remaining = n
+    for step in range(n_steps + 1):
+        now = step * dt
+        for r in range(n):  # sense, in the frame of this step
+            if ist[r, SUCCESS] >= 0:
+                continue
+            fs[r, GAS] = sensor_update(fs[r, GAS], concentration_at(tape, step, fs[r, X],
+                                       fs[r, Y]), world.filter_alpha)
+            on = sensor_output(fs[r, GAS], world.detection_ngm3, world.saturation_ngm3) > 0.0
+            fs[r, SENSING] = 1.0 if on else 0.0
+            if on:
+                fs[r, LAST_ODOUR] = now
+            if record:
+                traj[step, r, 0] = fs[r, X]
+                traj[step, r, 1] = fs[r, Y]
+                traj[step, r, 2] = fs[r, SENSING]
+            if near_source(tape, world, fs[r, X], fs[r, Y]):
+                ist[r, SUCCESS] = step
+                remaining -= 1
+        if remaining == 0 or (stop_on_first and remaining < n) or step == n_steps:
+            return step
+        for r in range(n):  # teammates as they are at the start of the step
+            snap[r, 0] = fs[r, X]
+            snap[r, 1] = fs[r, Y]
+            snap[r, 2] = fs[r, SENSING]
+        for r in range(n):  # decide and move
+            if ist[r, SUCCESS] >= 0:
+                continue
+            sensing = fs[r, SENSING] != 0.0
+            if sensing:
+                fs[r, N_SO] += 1.0
+            else:
+                fs[r, N_NSO] += 1.0
+            if ist[r, MOTION] == MOTION_NONE or ist[r, MOTION] == MOTION_SPIRAL_NEXT:
+                _decide(ctl, fs, ist, snap, r, step, seed, tape, world)
+            x0 = fs[r, X]
+            y0 = fs[r, Y]
+            nx, ny, ex, ey, arrived = drive_step(world, x0, y0, fs[r, GX], fs[r, GY], dt)
+            if nx != x0 or ny != y0:
+                fs[r, HX] = ex
+                fs[r, HY] = ey
+            fs[r, X] = nx
+            fs[r, Y] = ny
+            ist[r, LEFT] -= 1
+            if arrived or ist[r, LEFT] <= 0:
+                ist[r, MOTION] = (MOTION_SPIRAL_NEXT if ist[r, MOTION] == MOTION_SPIRAL_RUN
+                                  else MOTION_NONE)
+            wu, wv = anemometer(tape, step, x0, y0)
+            speed = math.sqrt(wu * wu + wv * wv)
+            if speed > 1e-9:
+                _account(fs, r, x0, y0, -wu / speed, -wv / speed, sensing)
+    return n_steps
