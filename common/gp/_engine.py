@@ -102,7 +102,7 @@ class GPEngine:
                 if c.algorithm == "sgp":
                     child = subtree_crossover(pset, a, b, rng, c.max_depth, c.inner_node_bias)
                 else:
-                    res = gsyngp_crossover(pset, a, b, rng, c.algorithm)
+                    res = gsyngp_crossover(pset, a, b, rng, c.algorithm, c.max_depth)
                     child, steps = res.child, steps + res.steps
                 if mutate[k]:
                     child = node_mutation(pset, child, rng, c.mutation)

@@ -41,23 +41,27 @@ class GSynGPResult:
 
 
 def _run(pset: PrimitiveSet, a: Genome, b: Genome, rng: np.random.Generator, mode: int,
-         max_steps: int) -> GSynGPResult:
+         max_steps: int, max_depth: int) -> GSynGPResult:
     seed = int(rng.integers(_SEED_BOUND))
     sym, par, steps, d0 = gsyngp_kernel(a.sym, a.par, b.sym, b.par, pset.arity_array(),
-                                        pset.categorical_columns(), mode, max_steps, seed)
+                                        pset.categorical_columns(), mode, max_steps, max_depth,
+                                        seed)
     return GSynGPResult(Genome(sym, par), int(steps), int(d0))
 
 
 def gsyngp_crossover(pset: PrimitiveSet, a: Genome, b: Genome, rng: np.random.Generator,
-                     variant: GSynGPVariant = "g1") -> GSynGPResult:
-    """Offspring of A moved towards B by the G1, GR or GH iteration rule."""
-    return _run(pset, a, b, rng, _MODE[variant], 0)
+                     variant: GSynGPVariant = "g1", max_depth: int = 17) -> GSynGPResult:
+    """Offspring of A moved towards B by the G1, GR or GH iteration rule.
+
+    Every intermediate offspring stays within ``max_depth``.
+    """
+    return _run(pset, a, b, rng, _MODE[variant], 0, max_depth)
 
 
 def gsyngp_steps(pset: PrimitiveSet, a: Genome, b: Genome, rng: np.random.Generator,
-                 k: int) -> GSynGPResult:
+                 k: int, max_depth: int = 17) -> GSynGPResult:
     """Offspring after (up to) exactly ``k`` steps from A towards B."""
-    return _run(pset, a, b, rng, 3, k)
+    return _run(pset, a, b, rng, 3, k, max_depth)
 
 
 def gsyngp_distance(pset: PrimitiveSet, a: Genome, b: Genome) -> int:

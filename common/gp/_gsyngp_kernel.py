@@ -13,9 +13,9 @@ An inserted B node sharing a column with a kept A node goes right after it.
 Inserted symbols sit in B's order between the same LCS symbols, so the LCS
 grows by the number inserted and D(O, B) ≤ D(A, B) − 1 after every step.
 Pairs of an operation are tried in random order and the first that parses
-into a valid tree (no missing or spare genes) is that operation's
-candidate; operations are tried in random order and the first with a
-candidate wins — the same distribution as "pick one valid candidate at
+into a valid tree (no missing or spare genes, depth within the limit) is
+that operation's candidate; operations are tried in random order and the
+first with a candidate wins — the same distribution as "pick one valid candidate at
 random" among the operations (Algorithm 3.2 and the 25 % remark of 3.1),
 without building the losers.
 
@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from common.gp._kernels import is_valid_prefix
+from common.gp._kernels import is_valid_tree
 from common.gp._lcs import align, distance_from_alignment
 
 __all__ = ["gsyngp_kernel", "merge_rows"]
@@ -91,9 +91,11 @@ def _emit(a_sym: IntArray, b_sym: IntArray, col_a: I64, col_b: I64, d1: int, d2:
 
 @njit(cache=True)
 def _first_valid(p_cols: I64, q_cols: I64, op: int, a_sym: IntArray, b_sym: IntArray,
-                 col_a: I64, col_b: I64, arity: IntArray, buf: IntArray) -> int:
+                 col_a: I64, col_b: I64, arity: IntArray, max_depth: int, buf: IntArray) -> int:
     """Index (p * len(q) + q) of a random valid pair of the operation, or −1."""
     nq = q_cols.shape[0]
+    slots = np.empty(buf.shape[0] + 1, dtype=np.int64)
+    parent_depth = np.empty(buf.shape[0] + 1, dtype=np.int64)
     total = p_cols.shape[0] * nq
     order = np.arange(total)
     for t in range(total):
@@ -106,7 +108,7 @@ def _first_valid(p_cols: I64, q_cols: I64, op: int, a_sym: IntArray, b_sym: IntA
             n = _emit(a_sym, b_sym, col_a, col_b, -1, -1, p, q, buf)
         else:
             n = _emit(a_sym, b_sym, col_a, col_b, p, -1, q, -1, buf)
-        if is_valid_prefix(buf[:n], arity):
+        if is_valid_tree(buf, n, arity, max_depth, slots, parent_depth):
             return order[t]
     return -1
 
@@ -153,7 +155,7 @@ def _marked(col: I64, common: BoolArray, syms: IntArray, arity: IntArray,
 
 @njit(cache=True)
 def _step(a_sym: IntArray, a_par: FloatArray, b_sym: IntArray, b_par: FloatArray,
-          arity: IntArray, categorical: BoolArray, col_a: I64, col_b: I64,
+          arity: IntArray, categorical: BoolArray, max_depth: int, col_a: I64, col_b: I64,
           common: BoolArray) -> tuple[bool, IntArray, FloatArray]:
     """One GSynGP operation; (False, A, A's params) when no candidate is valid."""
     fa = _marked(col_a, common, a_sym, arity, True)
@@ -170,7 +172,8 @@ def _step(a_sym: IntArray, a_par: FloatArray, b_sym: IntArray, b_par: FloatArray
             p_cols, q_cols = fa, fb
         else:
             p_cols, q_cols = ta, tb
-        idx = _first_valid(p_cols, q_cols, op, a_sym, b_sym, col_a, col_b, arity, buf)
+        idx = _first_valid(p_cols, q_cols, op, a_sym, b_sym, col_a, col_b, arity, max_depth,
+                           buf)
         if idx < 0:
             continue
         p, q = p_cols[idx // q_cols.shape[0]], q_cols[idx % q_cols.shape[0]]
@@ -190,12 +193,14 @@ def _step(a_sym: IntArray, a_par: FloatArray, b_sym: IntArray, b_par: FloatArray
 @njit(cache=True)
 def gsyngp_kernel(a_sym: IntArray, a_par: FloatArray, b_sym: IntArray, b_par: FloatArray,
                   arity: IntArray, categorical: BoolArray, mode: int, max_steps: int,
-                  seed: int) -> tuple[IntArray, FloatArray, int, int]:
+                  max_depth: int, seed: int) -> tuple[IntArray, FloatArray, int, int]:
     """Iterated GSynGP crossover; returns (sym, par, steps taken, D(A, B)).
 
     ``mode``: 0 = G1 (one step), 1 = GR (round(U(0,1)·D/2) steps, at least
     1), 2 = GH (round(D/2), at least 1), 3 = exactly ``max_steps`` steps.
-    Iteration stops early when the offspring reaches B or no step is valid.
+    Candidates deeper than ``max_depth`` are invalid (Table 3.1's limit of 17
+    is common to both algorithms). Iteration stops early when the offspring
+    reaches B or no step is valid.
     """
     np.random.seed(seed)
     col_a, col_b, common = align(a_sym, b_sym)
@@ -212,7 +217,8 @@ def gsyngp_kernel(a_sym: IntArray, a_par: FloatArray, b_sym: IntArray, b_par: Fl
     steps = 0
     d = d0
     while steps < target and d > 0:
-        ok, sym2, par2 = _step(sym, par, b_sym, b_par, arity, categorical, col_a, col_b, common)
+        ok, sym2, par2 = _step(sym, par, b_sym, b_par, arity, categorical, max_depth,
+                               col_a, col_b, common)
         if not ok:
             break
         sym, par = sym2, par2

@@ -12,7 +12,13 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-__all__ = ["is_valid_prefix", "node_depths", "subtree_ends", "subtree_heights"]
+__all__ = [
+    "is_valid_prefix",
+    "is_valid_tree",
+    "node_depths",
+    "subtree_ends",
+    "subtree_heights",
+]
 
 IntArray = npt.NDArray[np.int32]
 
@@ -26,6 +32,37 @@ def is_valid_prefix(sym: IntArray, arity: IntArray) -> bool:
             return False
         need += arity[sym[i]] - 1
     return sym.shape[0] > 0 and need == 0
+
+
+@njit(cache=True)
+def is_valid_tree(sym: IntArray, n: int, arity: IntArray, max_depth: int,
+                  slots: npt.NDArray[np.int64], parent_depth: npt.NDArray[np.int64]) -> bool:
+    """True when ``sym[:n]`` parses into one tree of depth ≤ ``max_depth``.
+
+    ``slots`` and ``parent_depth`` are scratch arrays of length ≥ n + 1, passed
+    in so the GSynGP candidate loop allocates them once.
+    """
+    need = 1
+    top = 0
+    for i in range(n):
+        if need <= 0:
+            return False
+        if top == 0:
+            d = 0
+        else:
+            d = parent_depth[top - 1] + 1
+            slots[top - 1] -= 1
+            if slots[top - 1] == 0:
+                top -= 1
+        if d > max_depth:
+            return False
+        a = arity[sym[i]]
+        if a > 0:
+            slots[top] = a
+            parent_depth[top] = d
+            top += 1
+        need += a - 1
+    return n > 0 and need == 0
 
 
 @njit(cache=True)

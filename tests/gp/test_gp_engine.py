@@ -12,6 +12,7 @@ from common.gp import (
     GPConfig,
     GPEngine,
     GPState,
+    depth,
     genome_from_json,
     genome_to_json,
     immigrant_counts,
@@ -19,8 +20,10 @@ from common.gp import (
     state_from_json,
     state_to_bytes,
     state_to_json,
+    validate,
 )
 from common.gp.benchmarks import AntProblem, RegressionProblem
+from tests.gp.gp_strategies import PSETS
 
 
 def _run(engine: GPEngine, problem: AntProblem | RegressionProblem, state: GPState,
@@ -123,3 +126,18 @@ def test_immigrant_counts_scale_with_population() -> None:
     assert GPConfig(population_size=200).immigrants == (14, 6)
     with pytest.raises(ValueError, match="no room for variation"):
         GPConfig(population_size=10, random_immigrants=5, elitist_immigrants=2)
+
+
+@pytest.mark.parametrize("name", sorted(PSETS))
+@pytest.mark.parametrize("algorithm", ["sgp", "gh"])
+def test_every_bred_genome_is_valid_for_every_set(name: str, algorithm: str) -> None:
+    pset = PSETS[name]
+    engine = GPEngine(pset, GPConfig(algorithm=algorithm, population_size=60,  # type: ignore[arg-type]
+                                     mutation="chapter3"))
+    state = engine.init(8)
+    rng = np.random.default_rng(9)
+    for _ in range(4):
+        state = engine.tell(state, rng.random(len(engine.ask(state))))  # random fitness
+        for g in engine.ask(state):
+            validate(pset, g)
+            assert depth(pset, g) <= 17

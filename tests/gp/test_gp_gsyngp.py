@@ -120,7 +120,8 @@ def test_gr_step_count_is_spread_between_1_and_half_the_distance() -> None:
     rng = np.random.default_rng(0)
     d = gsyngp_distance(pset, a, b)
     assert d == 41
-    steps = np.array([gsyngp_crossover(pset, a, b, rng, "gr").steps for _ in range(400)])
+    steps = np.array([gsyngp_crossover(pset, a, b, rng, "gr", max_depth=100).steps
+                      for _ in range(400)])  # chains of depth 20: lift the depth limit
     assert steps.min() == 1 and steps.max() == 20  # round(U·20.5) < 21 for U < 1
     assert abs(steps.mean() - d / 4) < 1.0  # round(U(0,1)·D/2) has mean ≈ D/4
 
