@@ -62,7 +62,9 @@ def primitives_of(text: str, source: str = "<text>") -> PrimitiveSet:
             raise ControllerSyntaxError(source, n, f"unknown primitive set {name!r}; "
                                         f"allowed: {', '.join(PRIMITIVE_SETS)}")
         team, infotaxis = PRIMITIVE_SETS[name]
-        return osl_primitives(team=team, infotaxis=infotaxis)
+        # only the true flags, so the cached set is the one osl_primitives(team=True) gives
+        flags = {k: True for k, on in (("team", team), ("infotaxis", infotaxis)) if on}
+        return osl_primitives(**flags)
     return osl_primitives()
 
 

@@ -36,6 +36,10 @@ _LINE_NUMBER = re.compile(r" *\d+(?: |$)")
 _Segment = list[tuple[int, npt.NDArray[np.float64]]]  # prefix-order (symbol id, row)
 
 
+def _spaces(n: int) -> str:
+    return "1 space" if n == 1 else f"{n} spaces"
+
+
 def _statements(text: str, source: str) -> list[Statement]:
     """Non-blank lines without comments and line numbers, with their indentation."""
     out = []
@@ -78,7 +82,7 @@ class _Parser:
         segs, base = self.block(None)
         rest = self.peek()
         if rest is not None:
-            self.fail(rest.line, f"indentation of {rest.indent} spaces is less than the "
+            self.fail(rest.line, f"indentation of {_spaces(rest.indent)} is less than the "
                       f"first statement's ({base})")
         return self.sequence(segs)
 
@@ -89,15 +93,15 @@ class _Parser:
             what = "'else'" if opener.kind == "else" else "'if ... then'"
             self.fail(first.line if first else opener.line,
                       f"expected an indented block after {what} on line {opener.line}: at "
-                      f"least one statement indented more than {opener.indent} spaces")
+                      f"least one statement indented more than {_spaces(opener.indent)}")
         assert first is not None
         indent = first.indent
         self.levels.append(indent)
         segs: list[_Segment] = []
         while (s := self.peek()) is not None and s.indent >= indent:
             if s.indent > indent:
-                self.fail(s.line, f"unexpected indentation: {s.indent} spaces where the block "
-                          f"is at {indent} (open blocks at {self._levels()} spaces); only "
+                self.fail(s.line, f"unexpected indentation: {_spaces(s.indent)} where the "
+                          f"block is at {indent} (open blocks at {self._levels()} spaces); only "
                           "'if ... then' and 'else' are followed by a deeper block")
             if s.kind == "else":
                 self.stray_else(s)
@@ -112,9 +116,9 @@ class _Parser:
         hint = ""
         if self.open_ifs:
             o = self.open_ifs[-1]
-            hint = f"; the enclosing 'if' on line {o.line} is at {o.indent} spaces"
+            hint = f"; the enclosing 'if' on line {o.line} is at {_spaces(o.indent)}"
         self.fail(s.line, f"'else' without a matching 'if ... then' at the same "
-                  f"indentation ({s.indent} spaces){hint}")
+                  f"indentation ({_spaces(s.indent)}){hint}")
 
     def statement(self, s: Statement) -> _Segment:
         self.pos += 1
@@ -143,11 +147,11 @@ class _Parser:
             return nxt
         if nxt is not None and nxt.indent > s.indent:
             what = "'else' is" if nxt.kind == "else" else "this line is"
-            self.fail(nxt.line, f"{what} indented {nxt.indent} spaces, matching neither the "
+            self.fail(nxt.line, f"{what} indented {_spaces(nxt.indent)}, matching neither the "
                       f"block above ({then_indent}) nor its 'if' on line {s.line} "
                       f"({s.indent})")
         self.fail(s.line, f"the 'if' on line {s.line} has no 'else': after its block write "
-                  f"'else' at {s.indent} spaces and an indented block (both branches are "
+                  f"'else' at {_spaces(s.indent)} and an indented block (both branches are "
                   "required)")
 
     def sequence(self, segs: list[_Segment]) -> _Segment:
