@@ -40,13 +40,18 @@ def _spaces(n: int) -> str:
     return "1 space" if n == 1 else f"{n} spaces"
 
 
-def _statements(text: str, source: str) -> list[Statement]:
-    """Non-blank lines without comments and line numbers, with their indentation."""
-    out = []
+def _statements(text: str, source: str) -> tuple[list[Statement], dict[int, str]]:
+    """Non-blank lines without comments and line numbers, with their indentation.
+
+    Also returns the pseudo-code number written on each file line, so errors
+    can name both (``alg_6_1.txt:12: (numbered 5) ...``).
+    """
+    out, numbers = [], {}
     for n, raw in enumerate(text.splitlines(), 1):
         body = raw.split("#", 1)[0].rstrip()
         number = _LINE_NUMBER.match(body)
         if number:
+            numbers[n] = number.group().strip()
             body = body[number.end():]
         if not body.strip():
             continue
@@ -54,8 +59,19 @@ def _statements(text: str, source: str) -> list[Statement]:
         if lead.strip(" "):
             raise ControllerSyntaxError(source, n, "tab in the indentation; indent with "
                                         "spaces (render uses two per level)")
-        out.append(parse_statement(body, source, n, len(lead)))
-    return out
+        try:
+            out.append(parse_statement(body, source, n, len(lead)))
+        except ControllerSyntaxError as err:
+            raise _labelled(err, numbers) from None
+    return out, numbers
+
+
+def _labelled(err: ControllerSyntaxError, numbers: dict[int, str]) -> ControllerSyntaxError:
+    """``err`` with ``(numbered N)`` added when its line carries another number."""
+    label = numbers.get(err.line)
+    if label is None or label == str(err.line):
+        return err
+    return ControllerSyntaxError(err.source, err.line, f"(numbered {label}) {err.problem}")
 
 
 class _Parser:
@@ -170,9 +186,15 @@ def parse_controller(text: str, pset: PrimitiveSet, source: str = "<text>") -> G
     """The genome written as pseudo-code in ``text`` (the inverse of ``render``).
 
     ``source`` names the text in error messages (a file path, usually).
-    Raises :class:`ControllerSyntaxError` with ``{source}:{line}: `` first.
+    Raises :class:`ControllerSyntaxError` with ``{source}:{line}: `` first, the
+    line being the file's (what an editor shows); when that line carries a
+    different pseudo-code number, the message adds ``(numbered N)``.
     """
-    segment = _Parser(_statements(text, source), pset, source).program()
+    stmts, numbers = _statements(text, source)
+    try:
+        segment = _Parser(stmts, pset, source).program()
+    except ControllerSyntaxError as err:
+        raise _labelled(err, numbers) from None
     sym = np.array([s for s, _ in segment], dtype=np.int32)
     par = np.array([row for _, row in segment]).reshape(len(segment), pset.n_columns)
     genome = Genome(sym, par)

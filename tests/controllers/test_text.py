@@ -264,3 +264,11 @@ def test_named_controllers_by_stem_or_file_name() -> None:
     assert load_named_controller("alg_6_2") == load_named_controller("alg_6_2.txt")
     with pytest.raises(FileNotFoundError, match="bundled: alg_4_1"):
         load_named_controller("alg_9_9")
+
+
+def test_errors_in_a_file_with_a_header_give_file_line_and_listing_number() -> None:
+    text = "# primitives: osl\n# a header line\n" + _edit(2, "  moveUpwind(d = x)")
+    with pytest.raises(ControllerSyntaxError, match=r"^f:4: \(numbered 2\) moveUpwind: d = x "):
+        parse_controller(text, OSL, source="f")
+    with pytest.raises(ControllerSyntaxError, match=r"^f:4: \(numbered 2\) unexpected char"):
+        parse_controller(text.replace("d = x", "d = 0.5;"), OSL, source="f")
