@@ -19,6 +19,7 @@ def main() -> None:
     """Console-script entry point."""
     # Importing the command modules registers their commands on `app`.
     from common.cli import (
+        _controller_commands,  # noqa: F401
         _gp_commands,  # noqa: F401
         _sim_commands,  # noqa: F401
     )

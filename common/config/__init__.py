@@ -12,12 +12,15 @@ from common.config._environment import (
     SourceConfig,
     WindConfig,
 )
+from common.config._experiment import ExperimentConfig
 from common.config._loading import (
     ConfigError,
+    configs_dir,
     environment_names,
     environments_dir,
     format_validation_error,
     load_environment,
+    load_experiment,
     parse_environment,
 )
 
@@ -26,6 +29,7 @@ __all__ = [
     "CircleObstacle",
     "ConfigError",
     "EnvironmentConfig",
+    "ExperimentConfig",
     "FilamentConfig",
     "Rect",
     "RectObstacle",
@@ -33,9 +37,11 @@ __all__ = [
     "SensorConfig",
     "SourceConfig",
     "WindConfig",
+    "configs_dir",
     "environment_names",
     "environments_dir",
     "format_validation_error",
     "load_environment",
+    "load_experiment",
     "parse_environment",
 ]

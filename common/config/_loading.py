@@ -9,6 +9,7 @@ import yaml
 from pydantic import ValidationError
 
 from common.config._environment import EnvironmentConfig
+from common.config._experiment import ExperimentConfig
 
 __all__ = [
     "ConfigError",
@@ -24,14 +25,19 @@ class ConfigError(ValueError):
     """A config file or mapping that does not validate; the message names every bad field."""
 
 
-def environments_dir() -> Path:
-    """The folder of the bundled environment YAML files (configs/environments)."""
+def configs_dir(kind: str) -> Path:
+    """A folder of bundled configs, ``configs/<kind>`` at the project root."""
     here = Path(__file__).resolve()
     for parent in here.parents:
-        candidate = parent / "configs" / "environments"
+        candidate = parent / "configs" / kind
         if candidate.is_dir():
             return candidate
-    raise ConfigError("configs/environments not found next to the installed package")
+    raise ConfigError(f"configs/{kind} not found next to the installed package")
+
+
+def environments_dir() -> Path:
+    """The folder of the bundled environment YAML files (configs/environments)."""
+    return configs_dir("environments")
 
 
 def environment_names() -> list[str]:
@@ -60,16 +66,17 @@ def parse_environment(data: dict[str, Any], source: str = "<config>") -> Environ
         raise ConfigError(format_validation_error(err, source)) from None
 
 
-def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
-    """Load a bundled environment by name (``stable``) or any YAML file by path."""
+def _read_yaml(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any]]:
+    """The mapping in a bundled config (by name) or a YAML file (by path)."""
     path = Path(name_or_path)
+    label = kind.rstrip("s")
     if not path.suffix:
-        path = environments_dir() / f"{name_or_path}.yaml"
+        path = configs_dir(kind) / f"{name_or_path}.yaml"
         if not path.is_file():
-            bundled = ", ".join(environment_names())
-            raise ConfigError(f"unknown environment {str(name_or_path)!r}; bundled: {bundled}")
+            bundled = ", ".join(sorted(p.stem for p in configs_dir(kind).glob("*.yaml")))
+            raise ConfigError(f"unknown {label} {str(name_or_path)!r}; bundled: {bundled}")
     if not path.is_file():
-        raise ConfigError(f"environment file {str(path)!r} does not exist")
+        raise ConfigError(f"{label} file {str(path)!r} does not exist")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
@@ -77,4 +84,19 @@ def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
     data.setdefault("name", path.stem)
+    return path, data
+
+
+def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
+    """Load a bundled environment by name (``stable``) or any YAML file by path."""
+    path, data = _read_yaml(name_or_path, "environments")
     return parse_environment(data, str(path))
+
+
+def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
+    """Load a bundled experiment by name (``quick``) or any YAML file by path."""
+    path, data = _read_yaml(name_or_path, "experiments")
+    try:
+        return ExperimentConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err, str(path))) from None

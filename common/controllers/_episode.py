@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from common.controllers._compile import CompiledController
 from common.controllers._kernel import (
@@ -27,7 +28,7 @@ from common.controllers._kernel import (
     run_episode_kernel,
 )
 from common.controllers._random import MAX_ROBOTS
-from common.sim import EnvironmentInstance
+from common.sim import EnvironmentInstance, PlumeTape, World
 
 __all__ = ["EpisodeResult", "run_episode"]
 
@@ -73,6 +74,39 @@ class EpisodeResult:
         return float(self.steps_run * self.dt_s)
 
 
+@njit(cache=True)
+def _episode_arrays(ctl: CompiledController, tape: PlumeTape, world: World, poses: np.ndarray,
+                    n_steps: int, seed: np.uint64, stop_on_first: bool, record: bool
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]:
+    """Allocate the state, run the kernel, pad the trajectory, measure final distances."""
+    n = poses.shape[0]
+    fs = np.zeros((n, F_COLUMNS))
+    ist = np.zeros((n, I_COLUMNS), dtype=np.int64)
+    for r in range(n):
+        fs[r, X] = poses[r, 0]
+        fs[r, Y] = poses[r, 1]
+        fs[r, HX] = np.cos(poses[r, 2])
+        fs[r, HY] = np.sin(poses[r, 2])
+        fs[r, LAST_ODOUR] = -1e30
+        ist[r, SUCCESS] = -1
+    snap = np.zeros((n, 3))
+    traj = np.zeros((n_steps + 1 if record else 0, n, 3), dtype=np.float32)
+    steps = run_episode_kernel(ctl, tape, world, fs, ist, snap, traj, n_steps, seed,
+                               stop_on_first, record)
+    final = np.empty(n)
+    for r in range(n):
+        if record:  # a robot that stopped keeps its last pose in the remaining rows
+            last = ist[r, SUCCESS] if ist[r, SUCCESS] >= 0 else steps
+            for k in range(last + 1, n_steps + 1):
+                traj[k, r] = traj[last, r]
+        best = np.inf
+        for s in range(tape.sources.shape[0]):
+            best = min(best, np.hypot(fs[r, X] - tape.sources[s, 0],
+                                      fs[r, Y] - tape.sources[s, 1]))
+        final[r] = best
+    return fs, ist, traj, steps, final
+
+
 def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: np.ndarray,
                 seed: int, stop_on_first: bool = False, record: bool = False) -> EpisodeResult:
     """Run `ctl` on every robot of `poses` [n, 3] (x, y, heading) over the instance.
@@ -83,31 +117,12 @@ def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: n
     n = poses.shape[0]
     if not 1 <= n <= MAX_ROBOTS:
         raise ValueError(f"robots must be in [1, {MAX_ROBOTS}], got {n}")
-    n_steps = instance.config.n_steps
-    fs = np.zeros((n, F_COLUMNS))
-    fs[:, X] = poses[:, 0]
-    fs[:, Y] = poses[:, 1]
-    fs[:, HX] = np.cos(poses[:, 2])
-    fs[:, HY] = np.sin(poses[:, 2])
-    fs[:, LAST_ODOUR] = -1e30
-    ist = np.zeros((n, I_COLUMNS), dtype=np.int64)
-    ist[:, SUCCESS] = -1
-    snap = np.zeros((n, 3))
-    traj = np.zeros((n_steps + 1 if record else 0, n, 3), dtype=np.float32)
-    steps = run_episode_kernel(ctl, instance.tape, instance.world, fs, ist, snap, traj,
-                               n_steps, np.uint64(seed & 0xFFFFFFFFFFFFFFFF), stop_on_first,
-                               record)
-    success = ist[:, SUCCESS].copy()
-    if record:
-        for r in range(n):  # a robot that stopped keeps its last pose in the remaining rows
-            last = success[r] if success[r] >= 0 else steps
-            traj[last + 1:, r] = traj[last, r]
-    src = instance.tape.sources
-    final = np.sqrt(((fs[:, None, X:Y + 1] - src[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    fs, ist, traj, steps, final = _episode_arrays(
+        ctl, instance.tape, instance.world, np.ascontiguousarray(poses, dtype=np.float64),
+        instance.config.n_steps, np.uint64(seed & 0xFFFFFFFFFFFFFFFF), stop_on_first, record)
     return EpisodeResult(
-        dt_s=instance.config.dt_s, steps_run=int(steps), success_step=success,
-        final_distance_m=final, n_so=fs[:, N_SO].copy(), n_nso=fs[:, N_NSO].copy(),
-        up_s=fs[:, UP_S].copy(), cross_s=fs[:, CROSS_S].copy(), down_s=fs[:, DOWN_S].copy(),
-        up_n=fs[:, UP_N].copy(), cross_n=fs[:, CROSS_N].copy(), down_n=fs[:, DOWN_N].copy(),
-        trajectory=traj if record else None,
+        dt_s=instance.config.dt_s, steps_run=int(steps), success_step=ist[:, SUCCESS],
+        final_distance_m=final, n_so=fs[:, N_SO], n_nso=fs[:, N_NSO], up_s=fs[:, UP_S],
+        cross_s=fs[:, CROSS_S], down_s=fs[:, DOWN_S], up_n=fs[:, UP_N],
+        cross_n=fs[:, CROSS_N], down_n=fs[:, DOWN_N], trajectory=traj if record else None,
     )

@@ -38,11 +38,11 @@ __all__ = ["F_COLUMNS", "I_COLUMNS", "MOTION_NONE", "run_episode_kernel"]
 
 # float state columns
 (X, Y, HX, HY, GAS, LAST_ODOUR, GX, GY, SDX, SDY, DIS_INC, TERM_T, N_SO, N_NSO, UP_S,
- CROSS_S, DOWN_S, UP_N, CROSS_N, DOWN_N, SENSING) = range(21)
-F_COLUMNS = 21
+ CROSS_S, DOWN_S, UP_N, CROSS_N, DOWN_N, SENSING, CROSS_SIDE) = range(22)
+F_COLUMNS = 22
 # int state columns
-NODE, MOTION, LEFT, SEG, SEG_TOTAL, TERM, SUCCESS = range(7)
-I_COLUMNS = 7
+NODE, MOTION, LEFT, SEG, SEG_TOTAL, TERM, SUCCESS, MOTION_OP = range(8)
+I_COLUMNS = 8
 MOTION_NONE, MOTION_MOVE, MOTION_SPIRAL_RUN, MOTION_SPIRAL_NEXT = range(4)
 TERM_C, TERM_SO, TERM_PL, TERM_HSO = range(4)
 NT_ALL, NT_SO, NT_NSO = range(3)
@@ -114,11 +114,12 @@ def _set_goal(fs: np.ndarray, ist: np.ndarray, r: int, dx: float, dy: float, len
 
 @njit(cache=True, inline="always")
 def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.ndarray,
-                    snap: np.ndarray, r: int, step: int, seed: int, tape: PlumeTape,
+                    snap: np.ndarray, r: int, step: int, seed: np.uint64, tape: PlumeTape,
                     world: World) -> None:
     op = ctl.op[node]
     p = ctl.par[node]
     dt = tape.dt_s
+    ist[r, MOTION_OP] = op
     wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
     speed = math.sqrt(wu * wu + wv * wv)
     if speed > 1e-9:
@@ -155,11 +156,12 @@ def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.
         bx, by, length = ux, uy, _WANDER_M
     elif op == 12:
         bx, by, length = -ux, -uy, _WANDER_M
-    elif op == 11:  # crosswind: the perpendicular nearer the heading, ties at random
-        bx, by, length = -uy, ux, _WANDER_M
-        side = bx * fs[r, HX] + by * fs[r, HY]
-        if side < -1e-9 or (abs(side) <= 1e-9 and episode_uniform(seed, step, r, 1) < 0.5):
-            bx, by = -bx, -by
+    elif op == 11:  # crosswind, on the robot's current casting side
+        if fs[r, CROSS_SIDE] == 0.0:  # first time: the side nearer the heading, ties at random
+            side = -uy * fs[r, HX] + ux * fs[r, HY]
+            tie = abs(side) <= 1e-9 and episode_uniform(seed, step, r, 1) < 0.5
+            fs[r, CROSS_SIDE] = -1.0 if side < -1e-9 or tie else 1.0
+        bx, by, length = -uy * fs[r, CROSS_SIDE], ux * fs[r, CROSS_SIDE], _WANDER_M
     else:  # moveRandom(d): along the current heading
         bx, by, length = fs[r, HX], fs[r, HY], p[0]
     a = (2.0 * episode_uniform(seed, step, r, 0) - 1.0) * _OFFSET
@@ -193,7 +195,7 @@ def _next_segment(fs: np.ndarray, ist: np.ndarray, r: int, now: float, world: Wo
 
 @njit(cache=True, inline="always")
 def _decide(ctl: CompiledController, fs: np.ndarray, ist: np.ndarray, snap: np.ndarray,
-            r: int, step: int, seed: int, tape: PlumeTape, world: World) -> None:
+            r: int, step: int, seed: np.uint64, tape: PlumeTape, world: World) -> None:
     """Run the interpreter until robot r has a motion for this step."""
     now = step * tape.dt_s
     for _ in range(4 * ctl.op.shape[0] + 8):  # every pass either starts a motion or moves on
@@ -236,7 +238,7 @@ def _account(fs: np.ndarray, r: int, x0: float, y0: float, ux: float, uy: float,
 @hot_kernel
 def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, fs: np.ndarray,
                        ist: np.ndarray, snap: np.ndarray, traj: np.ndarray, n_steps: int,
-                       seed: int, stop_on_first: bool, record: bool) -> int:
+                       seed: np.uint64, stop_on_first: bool, record: bool) -> int:
     """Run the episode in place on the state arrays; returns the number of steps run.
 
     `fs` [n, F_COLUMNS] and `ist` [n, I_COLUMNS] hold the robots' state (x, y,
@@ -292,6 +294,8 @@ def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, f
             if arrived or ist[r, LEFT] <= 0:
                 ist[r, MOTION] = (MOTION_SPIRAL_NEXT if ist[r, MOTION] == MOTION_SPIRAL_RUN
                                   else MOTION_NONE)
+                if ist[r, MOTION_OP] == 11 and not arrived:  # blocked: cast the other way
+                    fs[r, CROSS_SIDE] = -fs[r, CROSS_SIDE]
             wu, wv = anemometer(tape, step, x0, y0)
             speed = math.sqrt(wu * wu + wv * wv)
             if speed > 1e-9:

@@ -27,7 +27,7 @@ def _splitmix(z: np.uint64) -> np.uint64:
 
 
 @njit(cache=True, inline="always")
-def episode_uniform(seed: int, step: int, robot: int, slot: int) -> float:
+def episode_uniform(seed: np.uint64 | int, step: int, robot: int, slot: int) -> float:
     """Uniform [0, 1) for (episode seed, step, robot, slot)."""
     counter = np.uint64((step * MAX_ROBOTS + robot) * _SLOTS + slot)
     z = _splitmix(np.uint64(seed) ^ _splitmix(counter))

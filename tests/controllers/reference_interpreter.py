@@ -40,6 +40,7 @@ class Robot:
     sensing: bool = False
     last_odour: float = -1e30
     success: int = -1
+    cross_side: float = 0.0  # casting side of wanderCrosswind: +1 left of upwind, −1 right
     walker: Iterator[object] | None = None
     motion: list[tuple[float, float, int]] = field(default_factory=list)
 
@@ -131,6 +132,7 @@ class ReferenceEpisode:
 
     def _move(self, i: int, r: int, step: int) -> tuple[float, float, int]:
         rb, name = self.robots[r], self._name(i)
+        self.last_kind = name
         ux, uy = self._upwind(r, step)
         if name == "moveUpwind":
             return self._goal(r, ux, uy, self._p(i, "d"))
@@ -150,11 +152,11 @@ class ReferenceEpisode:
         elif name == "wanderDownwind":
             bx, by, length = -ux, -uy, 0.5
         elif name == "wanderCrosswind":
-            bx, by, length = -uy, ux, 0.5
-            side = bx * rb.hx + by * rb.hy
-            tie = abs(side) <= 1e-9 and episode_uniform_py(self.seed, step, r, 1) < 0.5
-            if side < -1e-9 or tie:
-                bx, by = -bx, -by
+            if rb.cross_side == 0.0:
+                side = -uy * rb.hx + ux * rb.hy
+                tie = abs(side) <= 1e-9 and episode_uniform_py(self.seed, step, r, 1) < 0.5
+                rb.cross_side = -1.0 if side < -1e-9 or tie else 1.0
+            bx, by, length = -uy * rb.cross_side, ux * rb.cross_side, 0.5
         else:  # moveRandom
             bx, by, length = rb.hx, rb.hy, self._p(i, "d")
         a = (2.0 * episode_uniform_py(self.seed, step, r, 0) - 1.0) * (math.pi / 4)
@@ -188,11 +190,13 @@ class ReferenceEpisode:
             if rb.motion:  # a running spiral between segments
                 goal = next(rb.motion[0])  # type: ignore[call-overload]
                 if goal is not None:
+                    self.last_kind = "spiral"
                     return goal
                 rb.motion = []
             kind, i = next(rb.walker)  # type: ignore[arg-type, misc]
             if kind == "move":
                 return self._move(i, r, step)
+            self.last_kind = "spiral"
             rb.motion = [self._spiral_segments(i, r)]  # type: ignore[list-item]
 
     # -- the episode ------------------------------------------------------------------
@@ -200,6 +204,8 @@ class ReferenceEpisode:
         n_steps, n = self.inst.config.n_steps, len(self.robots)
         traj = np.zeros((n_steps + 1, n, 3), dtype=np.float32)
         active: dict[int, tuple[float, float, int]] = {}
+        self.kind: dict[int, str] = {}
+        self.last_kind = ""
         for rb_i, rb in enumerate(self.robots):
             rb.walker = self._forever(rb_i)
         last_step = n_steps
@@ -227,6 +233,7 @@ class ReferenceEpisode:
                     continue
                 if r not in active:
                     active[r] = self._next_goal(r, step)
+                    self.kind[r] = self.last_kind
                 gx, gy, left = active[r]
                 nx, ny, ex, ey, arrived = drive_step(self.world, rb.x, rb.y, gx, gy, self.dt)
                 if nx != rb.x or ny != rb.y:
@@ -235,6 +242,8 @@ class ReferenceEpisode:
                 left -= 1
                 if arrived or left <= 0:
                     del active[r]
+                    if self.kind[r] == "wanderCrosswind" and not arrived:
+                        rb.cross_side = -rb.cross_side  # blocked: cast the other way
                 else:
                     active[r] = (gx, gy, left)
         for r, rb in enumerate(self.robots):

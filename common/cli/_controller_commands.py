@@ -1,0 +1,152 @@
+"""Controller commands: simulate, validate-controller, evolve, bench eval."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from common.cli._app import app, bench_app
+
+if TYPE_CHECKING:
+    from common.controllers._evaluation import Scenario
+    from common.gp import Genome, PrimitiveSet
+
+ControllerArg = Annotated[str, typer.Argument(help="controller file or bundled name (alg_6_1)")]
+EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
+StartOpt = Annotated[str, typer.Option("--start", help="start region: corner, border, scattered")]
+
+
+def _controller(name: str) -> tuple[PrimitiveSet, Genome]:
+    from common.controllers import ControllerSyntaxError, load_named_controller
+    from common.gp import GenomeError
+
+    try:
+        return load_named_controller(name)
+    except (ControllerSyntaxError, GenomeError, FileNotFoundError, ValueError) as err:
+        raise typer.BadParameter(str(err), param_hint="CONTROLLER") from None
+
+
+def _scenario(env: str, start: str, robots: int, fitness: str = "F2") -> Scenario:
+    from common.config import ConfigError, load_environment
+    from common.controllers._evaluation import Scenario
+
+    try:
+        return Scenario(load_environment(env), start, robots, fitness)  # type: ignore[arg-type]
+    except (ConfigError, ValueError) as err:
+        raise typer.BadParameter(str(err), param_hint="--env/--start") from None
+
+
+def _compiled(pset: PrimitiveSet, genome: Genome) -> Any:
+    from common.controllers._compile import ControllerCompileError, compile_controller
+
+    try:
+        return compile_controller(pset, genome)
+    except ControllerCompileError as err:
+        raise typer.BadParameter(str(err), param_hint="CONTROLLER") from None
+
+
+@app.command()
+def simulate(
+    controller: ControllerArg,
+    env: EnvOpt = "stable",
+    start: StartOpt = "corner",
+    robots: Annotated[int, typer.Option("--robots", min=1, max=64)] = 1,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="instance seed")] = 1,
+    evaluation: Annotated[int, typer.Option("--evaluation", min=1,
+                                            help="evaluation number (odd: lower corner)")] = 1,
+    out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
+) -> None:
+    """Run a controller once and draw its trajectories over the plume."""
+    import numpy as np
+
+    from common.controllers._episode import run_episode
+    from common.sim import derive_seed, generate_instance, plume_maps, start_poses
+    from common.viz import plot_plume
+
+    pset, genome = _controller(controller)
+    scenario = _scenario(env, start, robots)
+    ctl = _compiled(pset, genome)
+    config = scenario.environment
+    inst = generate_instance(config, seed)
+    poses = start_poses(config, start, evaluation - 1, robots,
+                        np.random.default_rng([seed, evaluation]))
+    res = run_episode(ctl, inst, poses, derive_seed(seed, evaluation), record=True)
+    for r in range(robots):
+        step = int(res.success_step[r])
+        outcome = (f"reached the source at t = {step * config.dt_s:.1f} s" if step >= 0
+                   else f"did not reach it; {res.final_distance_m[r]:.2f} m away at the end")
+        typer.echo(f"robot {r + 1}: {outcome}")
+    typer.echo(f"team: {'success' if res.success_any else 'failure'} (any robot), "
+               f"{'success' if res.success_all else 'failure'} (all robots)")
+    assert res.trajectory is not None
+    path = plot_plume(config, seed, plume_maps(inst.tape, inst.world), inst.tape.sources, out,
+                      [res.trajectory], title=f"{Path(controller).stem} on {config.name}/{start},"
+                      f" {robots} robot(s), instance {seed}")
+    typer.echo(f"wrote {path}")
+
+
+@app.command("validate-controller")
+def validate_controller(
+    controller: ControllerArg,
+    env: EnvOpt = "stable",
+    start: StartOpt = "corner",
+    robots: Annotated[int, typer.Option("--robots", min=1, max=64)] = 1,
+    instances: Annotated[int, typer.Option("--instances", min=1, max=10_000)] = 30,
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+) -> None:
+    """Validate a controller on the scenario's instances (thesis 4.2.1)."""
+    from common.controllers._evaluation import validate
+
+    pset, genome = _controller(controller)
+    scenario = _scenario(env, start, robots)
+    result = validate(_compiled(pset, genome), scenario, instances)
+    summary = result.summary()
+    typer.echo(f"{Path(controller).stem} on {scenario.environment.name}/{start}, "
+               f"{robots} robot(s), {instances} instances")
+    typer.echo(f"success rate        {summary['success_rate']:.1%}")
+    if result.durations_s:
+        typer.echo(f"durations (s)       median {summary['median_duration_s']:.1f}, "
+                   f"mean {summary['mean_duration_s']:.1f}, "
+                   f"min {min(result.durations_s):.1f}, max {max(result.durations_s):.1f}")
+    typer.echo(f"diversity (m)       {summary['diversity_m']:.1f}")
+    if as_json:
+        typer.echo(json.dumps({**summary, "durations_s": result.durations_s}))
+
+
+@app.command()
+def evolve(
+    experiment: Annotated[str, typer.Argument(help="experiment YAML or bundled name")],
+    local: Annotated[bool, typer.Option("--local", help="evaluate in-process / local pool")]
+    = False,
+    processes: Annotated[int, typer.Option("--processes", min=0,
+                                           help="worker processes (0: all cores)")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+    save: Annotated[Path | None, typer.Option("--save", help="write the best controller")]
+    = None,
+) -> None:
+    """Evolve a controller (GSynGP or standard GP) and validate the best."""
+    from common.cli._evolve_local import run_local
+
+    if not local:
+        raise typer.BadParameter("only --local is available until the coordinator lands; "
+                                 "add --local", param_hint="--local")
+    run_local(experiment, processes or None, as_json, save)
+
+
+@bench_app.command("eval")
+def bench_eval_command(
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+    repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
+    episodes: Annotated[int, typer.Option("--episodes", min=1)] = 200,
+) -> None:
+    """× real time of thesis Algorithm 6.1 episodes (1 robot; 10 robots on meandering)."""
+    from common.benchmarking import bench_eval
+
+    result = bench_eval(repeats=repeats, episodes=episodes)
+    for key, value in result.items():
+        typer.echo(f"{key:40s} {value}")
+    if as_json:
+        typer.echo(json.dumps(result))

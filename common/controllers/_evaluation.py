@@ -1,0 +1,137 @@
+"""Evaluating and validating controllers on a scenario (thesis 4.1, 4.2.1, 5).
+
+Seeds. A run with seed s evolves on instance s mod `instance_pool` of its
+environment: each trial of the thesis has one instance, whose source stays
+fixed for all of that trial's evaluations. Evaluation e of individual i in
+generation g draws its start poses from `default_rng([s, g, i, e])` (so the
+corner alternates with e's parity) and its motion noise from
+`derive_seed(s, g, i, e)`. Nothing depends on which process evaluates what,
+so a run gives the same numbers on 1 worker or 20.
+
+Validation runs a controller once on each of instances 0..n−1 (the
+scenario's "30 instances"), evaluation k on instance k, with poses and noise
+from fixed validation seeds, and a team succeeding when any robot arrives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial.distance import pdist
+
+from common.config import EnvironmentConfig
+from common.controllers._compile import CompiledController
+from common.controllers._episode import EpisodeResult, run_episode
+from common.controllers._fitness import FitnessName, TeamRule, episode_fitness, fitness_terms
+from common.sim import cached_instance, derive_seed, start_poses
+
+__all__ = [
+    "VALIDATION_TAG",
+    "EvaluationOutcome",
+    "Scenario",
+    "ValidationResult",
+    "evaluate",
+    "validate",
+]
+
+VALIDATION_TAG = 0x5EED_7A11
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Environment × start region × team size, and how evaluations are scored."""
+
+    environment: EnvironmentConfig
+    start: str = "corner"
+    robots: int = 1
+    fitness: FitnessName = "F2"
+    evaluations: int = 3
+    instance_pool: int = 30
+
+    def __post_init__(self) -> None:
+        if self.start not in self.environment.start_regions:
+            raise ValueError(f"start {self.start!r} is not a start region of "
+                             f"{self.environment.name!r}; allowed: "
+                             f"{sorted(self.environment.start_regions)}")
+        if self.robots < 1 or self.evaluations < 1 or self.instance_pool < 1:
+            raise ValueError("robots, evaluations and instance_pool must be >= 1")
+
+
+@dataclass(frozen=True)
+class EvaluationOutcome:
+    """Mean fitness over the evaluations and each evaluation's metrics."""
+
+    fitness: float
+    metrics: list[dict[str, float]] = field(default_factory=list)
+
+
+def _metrics(res: EpisodeResult, scenario: Scenario, rule: TeamRule,
+             fitness: float) -> dict[str, float]:
+    out = {"fitness": fitness, "success": float(res.success_all if rule == "all"
+                                                else res.success_any),
+           "time_s": res.search_time_s(rule),
+           "distance_m": float(np.mean(res.final_distance_m))}
+    out.update(fitness_terms(res, scenario.environment, rule))
+    return out
+
+
+def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generation: int,
+             individual: int) -> EvaluationOutcome:
+    """Fitness of one individual: the mean over `scenario.evaluations` episodes."""
+    env = scenario.environment
+    instance = cached_instance(env, run_seed % scenario.instance_pool)
+    values, metrics = [], []
+    for e in range(scenario.evaluations):
+        rng = np.random.default_rng([run_seed, generation, individual, e])
+        poses = start_poses(env, scenario.start, e, scenario.robots, rng)
+        res = run_episode(ctl, instance, poses, derive_seed(run_seed, generation, individual, e))
+        f = episode_fitness(res, scenario.fitness, env, "all")
+        values.append(f)
+        metrics.append(_metrics(res, scenario, "all", f))
+    return EvaluationOutcome(float(np.mean(values)), metrics)
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    """Validation of one controller on n instances of its scenario."""
+
+    success_rate: float
+    durations_s: list[float]  # of the successful searches
+    diversity_m: float  # mean pairwise Euclidean distance between the trajectories
+    episodes: list[dict[str, float]]
+    trajectories: list[np.ndarray] | None = None
+
+    def summary(self) -> dict[str, Any]:
+        d = np.array(self.durations_s)
+        return {"success_rate": self.success_rate, "instances": len(self.episodes),
+                "median_duration_s": float(np.median(d)) if d.size else None,
+                "mean_duration_s": float(d.mean()) if d.size else None,
+                "diversity_m": self.diversity_m}
+
+
+def validate(ctl: CompiledController, scenario: Scenario, instances: int = 30,
+             keep_trajectories: bool = False) -> ValidationResult:
+    """Re-evaluate on instances 0..instances−1; a team succeeds when any robot arrives."""
+    env = scenario.environment
+    episodes, trajs, durations = [], [], []
+    for k in range(instances):
+        rng = np.random.default_rng([VALIDATION_TAG, k])
+        poses = start_poses(env, scenario.start, k, scenario.robots, rng)
+        res = run_episode(ctl, cached_instance(env, k), poses, derive_seed(VALIDATION_TAG, k),
+                          stop_on_first=True, record=True)
+        f = episode_fitness(res, scenario.fitness, env, "any")
+        episodes.append(_metrics(res, scenario, "any", f))
+        if res.success_any:
+            durations.append(res.search_time_s("any"))
+        assert res.trajectory is not None
+        trajs.append(res.trajectory)
+    flat = np.stack([t[:, :, :2].reshape(-1) for t in trajs]).astype(np.float64)
+    diversity = float(pdist(flat).mean()) if len(trajs) > 1 else 0.0
+    return ValidationResult(
+        success_rate=float(np.mean([e["success"] for e in episodes])),
+        durations_s=durations, diversity_m=diversity, episodes=episodes,
+        trajectories=trajs if keep_trajectories else None)
+
+
