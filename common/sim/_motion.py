@@ -70,16 +70,21 @@ def drive_step(world: World, x: float, y: float, gx: float, gy: float,
     dist = math.sqrt(dx * dx + dy * dy)
     if dist < 1e-9:
         return x, y, 1.0, 0.0, True
-    step = min(dist, world.max_speed_mps * dt_s)
+    reach = world.max_speed_mps * dt_s
+    final = dist <= reach + 1e-9  # the goal is within this step (rounding included)
+    step = dist if final else reach
     ux = dx / dist
     uy = dy / dist
     ex, ey = _direction(world, x, y, ux, uy)
     r = world.robot_radius_m
-    nx = x + step * ex
-    ny = y + step * ey
+    straight = ex == ux and ey == uy
+    if final and straight:
+        nx, ny = gx, gy  # land exactly on the goal: no residual step later
+    else:
+        nx = x + step * ex
+        ny = y + step * ey
     if clearance(world, nx, ny) >= r:
-        arrived = step == dist and ex == ux and ey == uy
-        return nx, ny, ex, ey, arrived
+        return nx, ny, ex, ey, final and straight
     lo = 0.0  # bisection on the step length: lo is known safe
     hi = step
     for _ in range(12):

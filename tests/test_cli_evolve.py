@@ -1,0 +1,71 @@
+"""`plumeforge evolve quick --local` and friends, run as a user runs them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+PLUMEFORGE = [sys.executable, "-m", "common.cli"]
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*PLUMEFORGE, *args], capture_output=True, text=True, timeout=900)
+
+
+def last_json(proc: subprocess.CompletedProcess[str]) -> dict:
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_walk(
+        tmp_path: Path) -> None:
+    out = tmp_path / "best.txt"
+    one = last_json(run("evolve", "quick", "--local", "--json", "--processes", "1",
+                        "--save", str(out)))
+    two = last_json(run("evolve", "quick", "--local", "--json", "--processes", "2"))
+    assert one["genome_sha256"] == two["genome_sha256"]
+    assert one["best_fitness"] == two["best_fitness"]
+    assert [h["best_fitness"] for h in one["history"]] == [h["best_fitness"]
+                                                           for h in two["history"]]
+    assert len(one["history"]) == 30
+    baseline = last_json(run("validate-controller", "random_walk", "--env", "stable",
+                             "--start", "corner", "--json"))
+    assert one["validation_success_rate"] >= 0.5
+    assert one["validation_success_rate"] >= 3 * baseline["success_rate"]
+    # the saved controller is a readable file that validates to the same success rate
+    again = last_json(run("validate-controller", str(out), "--json"))
+    assert again["success_rate"] == one["validation_success_rate"]
+    assert out.read_text().startswith("# evolved by plumeforge: quick")
+
+
+def test_simulate_prints_the_outcome_and_writes_the_picture(tmp_path: Path) -> None:
+    out = tmp_path / "run.png"
+    proc = run("simulate", "alg_6_1", "--env", "stable", "--start", "border", "--robots", "3",
+               "--seed", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert sum(line.startswith("robot ") for line in proc.stdout.splitlines()) == 3
+    assert "team: " in proc.stdout and out.stat().st_size > 20_000
+
+
+def test_bad_inputs_name_the_problem(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.txt"
+    bad.write_text("if SO() then\n  moveUpwind(d = 0.5)\n")
+    proc = run("validate-controller", str(bad))
+    assert proc.returncode == 2 and "bad.txt:1" in proc.stderr
+    proc = run("validate-controller", "random_walk", "--start", "middle")
+    assert proc.returncode == 2 and "middle" in proc.stderr and "corner" in proc.stderr
+    proc = run("evolve", "quick")
+    assert proc.returncode == 2 and "--local" in proc.stderr
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: x\npopulation: 5\n")
+    proc = run("evolve", str(exp), "--local")
+    assert proc.returncode == 2 and "population = 5" in proc.stderr
+
+
+def test_bench_eval_json_keys() -> None:
+    result = last_json(run("bench", "eval", "--json", "--repeats", "1", "--episodes", "5"))
+    for key in ("tree_stable_x_realtime", "tree_meandering_x_realtime",
+                "tree_intermittent_x_realtime", "team10_meandering_x_realtime"):
+        assert result[key] > 0
