@@ -19,7 +19,14 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
     from common.controllers import write_controller
     from common.controllers._compile import compile_controller
     from common.controllers._evaluation import validate
-    from common.evolution import LocalEvaluator, evolve, genome_sha256, scenario_of
+    from common.evolution import (
+        LocalEvaluator,
+        evolve,
+        genome_of_payload,
+        payload_sha256,
+        population_sha256,
+        scenario_of,
+    )
     from common.gp import render, simplify
 
     try:
@@ -43,19 +50,20 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
 
         result = evolve(exp, evaluator, tick)
     evolve_s = time.perf_counter() - t0
-    best = simplify(result.pset, result.best)
-    typer.echo(f"best fitness {result.best_fitness:.6f} ({len(result.best)} nodes, "
+    pset = result.engine.pset
+    genome = genome_of_payload(pset, result.best)
+    best = simplify(pset, genome)
+    typer.echo(f"best fitness {result.best_fitness:.6f} ({len(genome)} nodes, "
                f"{len(best)} after removing introns), {evolve_s:.1f} s")
-    typer.echo(render(result.pset, best))
-    v = validate(compile_controller(result.pset, result.best), scenario,
-                 exp.validation_instances)
+    typer.echo(render(pset, best))
+    v = validate(compile_controller(pset, genome), scenario, exp.validation_instances)
     summary = v.summary()
     typer.echo(f"validation on {exp.validation_instances} instances of {exp.environment}/"
                f"{exp.start}: success {summary['success_rate']:.1%}, median duration "
                f"{summary['median_duration_s']} s")
-    sha = genome_sha256(result.pset, result.best)
+    sha = payload_sha256(result.best)
     if save is not None:
-        write_controller(save, result.pset, best, header=f"evolved by plumeforge: {exp.name}, "
+        write_controller(save, pset, best, header=f"evolved by plumeforge: {exp.name}, "
                          f"seed {exp.seed}, fitness {result.best_fitness:.6f}, sha256 {sha}")
         typer.echo(f"wrote {save}")
     if as_json:
@@ -63,7 +71,8 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
             "experiment": exp.name, "best_fitness": result.best_fitness,
             "validation_success_rate": summary["success_rate"],
             "validation_median_duration_s": summary["median_duration_s"],
-            "best_size": len(result.best), "genome_sha256": sha,
+            "best_size": len(genome), "genome_sha256": sha,
+            "population_sha256": population_sha256(result.engine, result.state),
             "generations": exp.generations, "seconds": round(evolve_s, 2),
             "history": [s.to_dict() for s in result.history],
         }))

@@ -1,11 +1,20 @@
-"""Evolution loops over the ask/tell engines, evaluating in-process or on a local pool."""
+"""Evolution runs over the ask/tell engines: the engine facade and the local loop."""
 
 from common.evolution._local import (
     EvolutionResult,
     GenerationStats,
     LocalEvaluator,
     evolve,
-    genome_sha256,
+    generation_stats,
+    population_sha256,
+)
+from common.evolution._runs import (
+    RunEngine,
+    evaluate_payload,
+    genome_of_payload,
+    payload_of_genome,
+    payload_sha256,
+    primitive_set_of,
     scenario_of,
 )
 
@@ -13,7 +22,14 @@ __all__ = [
     "EvolutionResult",
     "GenerationStats",
     "LocalEvaluator",
+    "RunEngine",
+    "evaluate_payload",
     "evolve",
-    "genome_sha256",
+    "generation_stats",
+    "genome_of_payload",
+    "payload_of_genome",
+    "payload_sha256",
+    "population_sha256",
+    "primitive_set_of",
     "scenario_of",
 ]
