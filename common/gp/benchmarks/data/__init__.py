@@ -1,0 +1,1 @@
+"""Trail maps (package data): one text row per grid row, 1 = pellet."""
