@@ -1,0 +1,41 @@
+"""The coordinator's persistence: the :class:`Store` contract and its two implementations.
+
+``open_store("runs.db")`` (SQLite file in WAL mode), ``open_store("postgresql://...")``
+(any SQLAlchemy URL) or ``open_store("memory")``. Only the coordinator process
+opens a store for writing (see docs/service.md, "One writer").
+"""
+
+from services.store._interface import (
+    RUN_STATUSES,
+    GenerationRecord,
+    IndividualRecord,
+    JobRecord,
+    RunRecord,
+    RunStatus,
+    Store,
+    StoreError,
+    TrajectoryRecord,
+    ValidationRecord,
+    WorkerRecord,
+)
+from services.store._memory import MemoryStore
+from services.store._open import open_store, store_url
+from services.store._sqlalchemy import SQLAlchemyStore
+
+__all__ = [
+    "RUN_STATUSES",
+    "GenerationRecord",
+    "IndividualRecord",
+    "JobRecord",
+    "MemoryStore",
+    "RunRecord",
+    "RunStatus",
+    "SQLAlchemyStore",
+    "Store",
+    "StoreError",
+    "TrajectoryRecord",
+    "ValidationRecord",
+    "WorkerRecord",
+    "open_store",
+    "store_url",
+]

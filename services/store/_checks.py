@@ -1,0 +1,84 @@
+"""Argument checks shared by both stores, so they reject the same misuse the same way."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from typing import TypeVar
+
+from services.store._interface import (
+    RUN_STATUSES,
+    GenerationRecord,
+    IndividualRecord,
+    JobRecord,
+    RunStatus,
+    StoreError,
+    TrajectoryRecord,
+)
+
+__all__ = ["check_generation_batch", "check_jobs", "check_status", "check_trajectories",
+           "last_by_key", "run_best", "wrong_generation"]
+
+K = TypeVar("K")
+V = TypeVar("V")
+
+_TRAJECTORY_KINDS = ("best", "validation")
+_JOB_STATES = ("queued", "running", "done", "requeued", "cancelled")
+
+
+def check_status(status: str) -> RunStatus:
+    """The status itself, or StoreError naming the allowed ones."""
+    if status not in RUN_STATUSES:
+        raise StoreError(f"run status {status!r} is not one of {', '.join(RUN_STATUSES)}")
+    return status
+
+
+def check_trajectories(trajectories: Iterable[TrajectoryRecord]) -> None:
+    """Every trajectory has a known kind and a 3-axis shape (steps, robots, channels)."""
+    for t in trajectories:
+        if t.kind not in _TRAJECTORY_KINDS:
+            raise StoreError(f"trajectory kind {t.kind!r} is not one of best, validation")
+        if len(t.shape) != 3:
+            raise StoreError(f"trajectory shape {t.shape!r} must be (steps, robots, channels)")
+
+
+def check_jobs(jobs: Iterable[JobRecord]) -> None:
+    """Every job state is one the coordinator knows."""
+    for j in jobs:
+        if j.state not in _JOB_STATES:
+            raise StoreError(f"job {j.job_id}: state {j.state!r} is not one of "
+                             f"{', '.join(_JOB_STATES)}")
+
+
+def check_generation_batch(generation: GenerationRecord, individuals: list[IndividualRecord],
+                           trajectories: list[TrajectoryRecord]) -> None:
+    """Individuals and trajectories belong to the generation; indices are unique."""
+    key = (generation.run_id, generation.generation)
+    for ind in individuals:
+        if (ind.run_id, ind.generation) != key:
+            raise StoreError(f"individual {ind.index} of run {ind.run_id} generation "
+                             f"{ind.generation} committed with generation {key[1]} of {key[0]}")
+    if len({ind.index for ind in individuals}) != len(individuals):
+        raise StoreError(f"duplicate individual index in generation {key[1]} of run {key[0]}")
+    for t in trajectories:
+        if (t.run_id, t.generation) != key:
+            raise StoreError(f"trajectory of run {t.run_id} generation {t.generation} "
+                             f"committed with generation {key[1]} of {key[0]}")
+    check_trajectories(trajectories)
+
+
+def wrong_generation(run_id: str, generation: int, done: int) -> StoreError:
+    """The error for a gap or a repeat: generations are committed in order, once."""
+    return StoreError(f"run {run_id}: generation {generation} is not the next one "
+                      f"({done} committed, next is {done})")
+
+
+def run_best(generation: GenerationRecord) -> float | None:
+    """The run's best_fitness after a commit: the generation's best (None for NaN)."""
+    best = float(generation.best_fitness)
+    return None if math.isnan(best) else best
+
+
+def last_by_key(items: Iterable[V], key: Callable[[V], K]) -> dict[K, V]:
+    """Items by key, the last one winning (an upsert batch that names a key twice)."""
+    return {key(item): item for item in items}

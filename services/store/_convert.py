@@ -1,0 +1,112 @@
+"""Records ↔ table rows for the SQLAlchemy store (plain dicts for bulk statements)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from services.store._interface import (
+    GenerationRecord,
+    IndividualRecord,
+    JobRecord,
+    RunRecord,
+    TrajectoryRecord,
+    ValidationRecord,
+    WorkerRecord,
+)
+from services.store._models import (
+    GenerationRow,
+    IndividualRow,
+    JobRow,
+    RunRow,
+    TrajectoryRow,
+    ValidationRow,
+    WorkerRow,
+)
+
+__all__ = [
+    "generation_of", "generation_row", "individual_of", "individual_row", "job_of", "job_row",
+    "run_of", "run_row", "trajectory_of", "trajectory_row", "validation_of", "validation_row",
+    "worker_of", "worker_row",
+]
+
+
+def _fields(record: Any) -> dict[str, Any]:
+    # Shallow on purpose: JSON values are serialised on insert, never kept.
+    return dict(record.__dict__)
+
+
+def run_row(r: RunRecord) -> dict[str, Any]:
+    return _fields(r)
+
+
+def run_of(row: RunRow) -> RunRecord:
+    return RunRecord(run_id=row.run_id, name=row.name, experiment=row.experiment, seed=row.seed,
+                     status=row.status,  # type: ignore[arg-type]
+                     created_at=row.created_at, updated_at=row.updated_at,
+                     generations_done=row.generations_done, engine_state=row.engine_state,
+                     best_fitness=row.best_fitness, message=row.message)
+
+
+def generation_row(g: GenerationRecord) -> dict[str, Any]:
+    return _fields(g)
+
+
+def generation_of(row: GenerationRow) -> GenerationRecord:
+    return GenerationRecord(run_id=row.run_id, generation=row.generation,
+                            best_fitness=row.best_fitness, mean_fitness=row.mean_fitness,
+                            median_fitness=row.median_fitness, mean_size=row.mean_size,
+                            best_size=row.best_size, evaluations=row.evaluations,
+                            seconds=row.seconds, committed_at=row.committed_at, extra=row.extra)
+
+
+def individual_row(i: IndividualRecord) -> dict[str, Any]:
+    return _fields(i)
+
+
+def individual_of(row: IndividualRow) -> IndividualRecord:
+    return IndividualRecord(run_id=row.run_id, generation=row.generation, index=row.index,
+                            payload=row.payload, fitness=row.fitness, metrics=row.metrics)
+
+
+def job_row(j: JobRecord) -> dict[str, Any]:
+    return _fields(j)
+
+
+def job_of(row: JobRow) -> JobRecord:
+    return JobRecord(job_id=row.job_id, run_id=row.run_id, generation=row.generation,
+                     attempt=row.attempt, state=row.state,  # type: ignore[arg-type]
+                     worker_id=row.worker_id, lease_deadline=row.lease_deadline,
+                     indices=row.indices, updated_at=row.updated_at)
+
+
+def worker_row(w: WorkerRecord) -> dict[str, Any]:
+    return _fields(w)
+
+
+def worker_of(row: WorkerRow) -> WorkerRecord:
+    return WorkerRecord(worker_id=row.worker_id, host=row.host, processes=row.processes,
+                        joined_at=row.joined_at, left_at=row.left_at,
+                        evaluations=row.evaluations, throughput=row.throughput)
+
+
+def trajectory_row(t: TrajectoryRecord) -> dict[str, Any]:
+    steps, robots, channels = (int(n) for n in t.shape)
+    return {"run_id": t.run_id, "generation": t.generation, "kind": t.kind, "index": t.index,
+            "data": bytes(t.data), "steps": steps, "robots": robots, "channels": channels,
+            "meta": t.meta}
+
+
+def trajectory_of(row: TrajectoryRow) -> TrajectoryRecord:
+    return TrajectoryRecord(run_id=row.run_id, generation=row.generation,
+                            kind=row.kind,  # type: ignore[arg-type]
+                            index=row.index, data=row.data,
+                            shape=(row.steps, row.robots, row.channels), meta=row.meta)
+
+
+def validation_row(v: ValidationRecord) -> dict[str, Any]:
+    return _fields(v)
+
+
+def validation_of(row: ValidationRow) -> ValidationRecord:
+    return ValidationRecord(run_id=row.run_id, generation=row.generation, summary=row.summary,
+                            created_at=row.created_at)

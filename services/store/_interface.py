@@ -1,0 +1,201 @@
+"""The coordinator's persistence contract (one writer: the coordinator process).
+
+Two implementations honour it: :class:`SQLAlchemyStore` (SQLite in WAL mode by
+default, any SQLAlchemy URL) and :class:`MemoryStore`; one contract test
+suite (tests/services/test_store_contract.py) runs over both.
+
+Atomicity: :meth:`Store.commit_generation` writes a generation's statistics,
+its individuals, the engine state after the tell and the run's progress in
+ONE transaction. A crash leaves either the whole generation or none of it,
+which is what makes resume exact.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+__all__ = [
+    "RUN_STATUSES",
+    "GenerationRecord",
+    "IndividualRecord",
+    "JobRecord",
+    "RunRecord",
+    "RunStatus",
+    "Store",
+    "StoreError",
+    "TrajectoryRecord",
+    "ValidationRecord",
+    "WorkerRecord",
+]
+
+RunStatus = Literal["queued", "running", "paused", "cancelled", "finished", "failed"]
+RUN_STATUSES: tuple[RunStatus, ...] = ("queued", "running", "paused", "cancelled", "finished",
+                                       "failed")
+
+
+class StoreError(RuntimeError):
+    """A store operation that cannot be done (unknown run, duplicate generation, ...)."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    run_id: str
+    name: str
+    experiment: dict[str, Any]  # the ExperimentConfig as JSON
+    seed: int
+    status: RunStatus
+    created_at: float  # unix seconds
+    updated_at: float
+    generations_done: int = 0  # committed generations
+    engine_state: bytes | None = None  # after the last committed tell (None: not started)
+    best_fitness: float | None = None
+    message: str = ""  # e.g. the error of a failed run
+
+
+@dataclass(frozen=True)
+class GenerationRecord:
+    run_id: str
+    generation: int
+    best_fitness: float
+    mean_fitness: float
+    median_fitness: float
+    mean_size: float
+    best_size: int
+    evaluations: int
+    seconds: float
+    committed_at: float
+    extra: dict[str, Any] = field(default_factory=dict)  # diversity, timings, ...
+
+
+@dataclass(frozen=True)
+class IndividualRecord:
+    run_id: str
+    generation: int
+    index: int  # position in the ask list of that generation
+    payload: dict[str, Any]  # the genome as JSON
+    fitness: float
+    metrics: list[dict[str, float]] = field(default_factory=list)  # one per evaluation
+
+
+@dataclass(frozen=True)
+class JobRecord:
+    job_id: str
+    run_id: str
+    generation: int
+    attempt: int
+    state: Literal["queued", "running", "done", "requeued", "cancelled"]
+    worker_id: str | None
+    lease_deadline: float | None  # unix seconds
+    indices: list[int]
+    updated_at: float
+
+
+@dataclass(frozen=True)
+class WorkerRecord:
+    worker_id: str
+    host: str
+    processes: int
+    joined_at: float
+    left_at: float | None
+    evaluations: int
+    throughput: float  # evaluations per second over its life so far
+
+
+@dataclass(frozen=True)
+class TrajectoryRecord:
+    run_id: str
+    generation: int
+    kind: Literal["best", "validation"]
+    index: int  # validation instance, or 0 for the generation's best
+    data: bytes  # zlib-compressed float32 [steps, robots, 3] (x, y, sensing)
+    shape: tuple[int, int, int]
+    meta: dict[str, Any] = field(default_factory=dict)  # instance seed, poses, outcome
+
+
+@dataclass(frozen=True)
+class ValidationRecord:
+    run_id: str
+    generation: int
+    summary: dict[str, Any]  # success_rate, durations, diversity, ...
+    created_at: float
+
+
+class Store(abc.ABC):
+    """Everything the coordinator persists. Methods raise StoreError on misuse."""
+
+    # runs ---------------------------------------------------------------------------
+    @abc.abstractmethod
+    def create_run(self, run: RunRecord) -> None:
+        """Insert a new run (StoreError if the run_id exists)."""
+
+    @abc.abstractmethod
+    def get_run(self, run_id: str) -> RunRecord:
+        """The run (StoreError if unknown)."""
+
+    @abc.abstractmethod
+    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
+        """All runs (optionally of one status), oldest first."""
+
+    @abc.abstractmethod
+    def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
+        """Change a run's status (and message); updates updated_at."""
+
+    # generations ------------------------------------------------------------------
+    @abc.abstractmethod
+    def commit_generation(self, generation: GenerationRecord,
+                          individuals: list[IndividualRecord], engine_state: bytes,
+                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+        """Atomically store a generation, its individuals, trajectories and the new state.
+
+        Also sets the run's generations_done = generation + 1, engine_state and
+        best_fitness. StoreError if the generation is not the run's next one
+        (generations are committed in order, exactly once).
+        """
+
+    @abc.abstractmethod
+    def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
+        """Generations with number >= since, in order."""
+
+    @abc.abstractmethod
+    def list_individuals(self, run_id: str, generation: int) -> list[IndividualRecord]:
+        """The individuals evaluated in a generation, by index."""
+
+    # trajectories and validations -------------------------------------------------
+    @abc.abstractmethod
+    def add_trajectories(self, trajectories: list[TrajectoryRecord]) -> None:
+        """Store trajectories (replacing any with the same run, generation, kind, index)."""
+
+    @abc.abstractmethod
+    def list_trajectories(self, run_id: str, generation: int | None = None,
+                          kind: str | None = None) -> list[TrajectoryRecord]:
+        """Trajectories of a run, filtered."""
+
+    @abc.abstractmethod
+    def add_validation(self, validation: ValidationRecord) -> None:
+        """Store a validation summary (replacing one for the same run and generation)."""
+
+    @abc.abstractmethod
+    def list_validations(self, run_id: str) -> list[ValidationRecord]:
+        """A run's validations, by generation."""
+
+    # jobs and workers (observability) ---------------------------------------------
+    @abc.abstractmethod
+    def upsert_jobs(self, jobs: list[JobRecord]) -> None:
+        """Insert or update jobs by job_id."""
+
+    @abc.abstractmethod
+    def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
+        """Jobs of a run (optionally one generation)."""
+
+    @abc.abstractmethod
+    def upsert_worker(self, worker: WorkerRecord) -> None:
+        """Insert or update a worker by worker_id."""
+
+    @abc.abstractmethod
+    def list_workers(self, live_only: bool = False) -> list[WorkerRecord]:
+        """Workers (live_only: left_at is None), by join time."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release connections."""

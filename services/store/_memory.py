@@ -1,0 +1,198 @@
+"""The in-memory store: dicts behind a lock, for tests and `--db memory` runs.
+
+Everything is copied on the way in and out, so a caller mutating a payload
+or metrics list after a commit (or after a read) cannot change what is
+stored, exactly as with a database. The JSON fields (payload, metrics,
+experiment, extra, summary, meta, indices) are copied through a JSON round
+trip: it is 5-10x faster than copy.deepcopy, and it gives what the SQL store
+gives (tuples come back as lists, a non-JSON value is refused on write).
+The other fields are immutable (str, int, float, bytes, shape tuple).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import threading
+import time
+from typing import Any, TypeVar
+
+from services.store._checks import (
+    check_generation_batch,
+    check_jobs,
+    check_status,
+    check_trajectories,
+    run_best,
+    wrong_generation,
+)
+from services.store._interface import (
+    GenerationRecord,
+    IndividualRecord,
+    JobRecord,
+    RunRecord,
+    RunStatus,
+    Store,
+    StoreError,
+    TrajectoryRecord,
+    ValidationRecord,
+    WorkerRecord,
+)
+
+__all__ = ["MemoryStore"]
+
+T = TypeVar("T")
+_TrajectoryKey = tuple[str, int, str, int]
+
+
+def _json(value: Any) -> Any:
+    try:
+        return json.loads(json.dumps(value))
+    except (TypeError, ValueError) as exc:
+        raise StoreError(f"not JSON-serialisable: {exc}") from exc
+
+
+def _record(rec: T) -> T:
+    """A record whose JSON fields are fresh copies (and bytes fields real bytes)."""
+    changes = {k: _json(v) if isinstance(v, dict | list) else bytes(v)
+               for k, v in vars(rec).items() if isinstance(v, dict | list | bytearray)}
+    return dataclasses.replace(rec, **changes) if changes else rec  # type: ignore[type-var]
+
+
+def _copy(value: T) -> T:
+    """A record, or a list of records, detached from the caller's objects."""
+    if isinstance(value, list):
+        return [_record(r) for r in value]  # type: ignore[return-value]
+    return _record(value)
+
+
+def _shape(t: TrajectoryRecord) -> tuple[int, int, int]:
+    steps, robots, channels = (int(n) for n in t.shape)
+    return steps, robots, channels
+
+
+class MemoryStore(Store):
+    """A :class:`Store` in this process's memory (lost when it exits)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()
+        self._runs: dict[str, RunRecord] = {}
+        self._generations: dict[str, list[GenerationRecord]] = {}
+        self._individuals: dict[tuple[str, int], list[IndividualRecord]] = {}
+        self._trajectories: dict[_TrajectoryKey, TrajectoryRecord] = {}
+        self._validations: dict[tuple[str, int], ValidationRecord] = {}
+        self._jobs: dict[str, JobRecord] = {}
+        self._workers: dict[str, WorkerRecord] = {}
+
+    def _run(self, run_id: str) -> RunRecord:
+        try:
+            return self._runs[run_id]
+        except KeyError:
+            raise StoreError(f"unknown run {run_id}") from None
+
+    # runs ---------------------------------------------------------------------------
+    def create_run(self, run: RunRecord) -> None:
+        check_status(run.status)
+        with self._lock:
+            if run.run_id in self._runs:
+                raise StoreError(f"run {run.run_id} exists")
+            self._runs[run.run_id] = _copy(run)
+            self._generations[run.run_id] = []
+
+    def get_run(self, run_id: str) -> RunRecord:
+        with self._lock:
+            return _copy(self._run(run_id))
+
+    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
+        if status is not None:
+            check_status(status)
+        with self._lock:
+            runs = [r for r in self._runs.values() if status is None or r.status == status]
+            return _copy(sorted(runs, key=lambda r: (r.created_at, r.run_id)))
+
+    def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
+        check_status(status)
+        with self._lock:
+            run = self._run(run_id)
+            self._runs[run_id] = dataclasses.replace(run, status=status, message=message,
+                                                     updated_at=time.time())
+
+    # generations ------------------------------------------------------------------
+    def commit_generation(self, generation: GenerationRecord,
+                          individuals: list[IndividualRecord], engine_state: bytes,
+                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+        g = generation
+        trajectories = list(trajectories or [])
+        check_generation_batch(g, individuals, trajectories)
+        with self._lock:  # every check before the first write: all or nothing
+            run = self._run(g.run_id)
+            if g.generation != run.generations_done:
+                raise wrong_generation(g.run_id, g.generation, run.generations_done)
+            self._generations[g.run_id].append(_copy(g))
+            self._individuals[(g.run_id, g.generation)] = _copy(
+                sorted(individuals, key=lambda i: i.index))
+            self._put_trajectories(trajectories)
+            self._runs[g.run_id] = dataclasses.replace(
+                run, generations_done=g.generation + 1, engine_state=bytes(engine_state),
+                best_fitness=run_best(g), updated_at=time.time())
+
+    def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
+        with self._lock:
+            gens = self._generations.get(run_id, [])
+            return _copy([g for g in gens if g.generation >= since])
+
+    def list_individuals(self, run_id: str, generation: int) -> list[IndividualRecord]:
+        with self._lock:
+            return _copy(self._individuals.get((run_id, generation), []))
+
+    # trajectories and validations -------------------------------------------------
+    def _put_trajectories(self, trajectories: list[TrajectoryRecord]) -> None:
+        for t in trajectories:
+            self._trajectories[(t.run_id, t.generation, t.kind, t.index)] = _copy(
+                dataclasses.replace(t, data=bytes(t.data), shape=_shape(t)))
+
+    def add_trajectories(self, trajectories: list[TrajectoryRecord]) -> None:
+        check_trajectories(trajectories)
+        with self._lock:
+            for t in trajectories:
+                self._run(t.run_id)
+            self._put_trajectories(trajectories)
+
+    def list_trajectories(self, run_id: str, generation: int | None = None,
+                          kind: str | None = None) -> list[TrajectoryRecord]:
+        with self._lock:
+            found = [t for (r, g, k, _), t in sorted(self._trajectories.items())
+                     if r == run_id and generation in (None, g) and kind in (None, k)]
+            return _copy(found)
+
+    def add_validation(self, validation: ValidationRecord) -> None:
+        with self._lock:
+            self._run(validation.run_id)
+            self._validations[(validation.run_id, validation.generation)] = _copy(validation)
+
+    def list_validations(self, run_id: str) -> list[ValidationRecord]:
+        with self._lock:
+            return _copy([v for (r, _), v in sorted(self._validations.items()) if r == run_id])
+
+    # jobs and workers -------------------------------------------------------------
+    def upsert_jobs(self, jobs: list[JobRecord]) -> None:
+        check_jobs(jobs)
+        with self._lock:
+            for j in jobs:
+                self._run(j.run_id)
+            for j in jobs:
+                self._jobs[j.job_id] = _copy(j)
+
+    def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
+        with self._lock:
+            found = [j for j in self._jobs.values()
+                     if j.run_id == run_id and generation in (None, j.generation)]
+            return _copy(sorted(found, key=lambda j: (j.generation, j.job_id)))
+
+    def upsert_worker(self, worker: WorkerRecord) -> None:
+        with self._lock:
+            self._workers[worker.worker_id] = _copy(worker)
+
+    def list_workers(self, live_only: bool = False) -> list[WorkerRecord]:
+        with self._lock:
+            found = [w for w in self._workers.values() if not live_only or w.left_at is None]
+            return _copy(sorted(found, key=lambda w: (w.joined_at, w.worker_id)))

@@ -1,0 +1,283 @@
+"""The SQLAlchemy store: SQLite (WAL) by default, any SQLAlchemy URL (PostgreSQL, ...).
+
+Portable SQL only: the SQLite pragmas in :func:`_sqlite_pragmas` are the one
+dialect-specific piece. The schema comes from alembic (upgraded to head on
+open), never from ``metadata.create_all``. One writer: the coordinator
+process; inside it a lock serialises writes, so SQLite never has to upgrade a
+reader to a writer under contention.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any, cast
+
+from sqlalchemy import (
+    CursorResult,
+    Engine,
+    Table,
+    create_engine,
+    delete,
+    event,
+    insert,
+    select,
+    update,
+)
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session, sessionmaker
+
+from services.store import _convert as cv
+from services.store._checks import (
+    check_generation_batch,
+    check_jobs,
+    check_status,
+    check_trajectories,
+    last_by_key,
+    run_best,
+    wrong_generation,
+)
+from services.store._interface import (
+    GenerationRecord,
+    IndividualRecord,
+    JobRecord,
+    RunRecord,
+    RunStatus,
+    Store,
+    StoreError,
+    TrajectoryRecord,
+    ValidationRecord,
+    WorkerRecord,
+)
+from services.store._migrate import upgrade_to_head
+from services.store._models import (
+    GenerationRow,
+    IndividualRow,
+    JobRow,
+    RunRow,
+    TrajectoryRow,
+    ValidationRow,
+    WorkerRow,
+)
+
+__all__ = ["SQLAlchemyStore"]
+
+_BUSY_TIMEOUT_MS = 30_000
+_INDIVIDUALS = cast(Table, IndividualRow.__table__)
+_CHUNK = 500  # ids per IN (...) list, well under every backend's parameter limit
+
+
+def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+    """WAL (readers never block the writer), NORMAL sync (durable at checkpoints), FKs on."""
+    cur = dbapi_connection.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA synchronous=NORMAL")
+    cur.execute("PRAGMA foreign_keys=ON")
+    cur.execute(f"PRAGMA busy_timeout={_BUSY_TIMEOUT_MS}")
+    cur.close()
+
+
+class SQLAlchemyStore(Store):
+    """A :class:`Store` on any SQLAlchemy URL; the schema is migrated to head on open."""
+
+    def __init__(self, url: str, *, echo: bool = False) -> None:
+        self.url = url
+        self._engine: Engine = create_engine(url, echo=echo)
+        if self._engine.dialect.name == "sqlite":
+            event.listen(self._engine, "connect", _sqlite_pragmas)
+        upgrade_to_head(self._engine)
+        self._sessions = sessionmaker(self._engine, expire_on_commit=False)
+        self._write_lock = threading.Lock()
+
+    @property
+    def engine(self) -> Engine:
+        """The SQLAlchemy engine (tests and tools; the coordinator uses the methods)."""
+        return self._engine
+
+    @contextmanager
+    def _write(self) -> Iterator[Session]:
+        """One write transaction: committed on exit, rolled back on any exception."""
+        with self._write_lock:
+            try:
+                with self._sessions.begin() as session:
+                    yield session
+            except IntegrityError as exc:
+                raise StoreError(f"rejected by the database: {exc.orig}") from exc
+
+    def _read(self) -> Session:
+        return self._sessions()
+
+    def _require_runs(self, session: Session, run_ids: set[str]) -> None:
+        known = set(session.scalars(select(RunRow.run_id).where(RunRow.run_id.in_(run_ids))))
+        missing = sorted(run_ids - known)
+        if missing:
+            raise StoreError(f"unknown run {', '.join(missing)}")
+
+    # runs ---------------------------------------------------------------------------
+    def create_run(self, run: RunRecord) -> None:
+        check_status(run.status)
+        with self._write() as s:
+            if s.get(RunRow, run.run_id) is not None:
+                raise StoreError(f"run {run.run_id} exists")
+            s.execute(insert(RunRow), [cv.run_row(run)])
+
+    def get_run(self, run_id: str) -> RunRecord:
+        with self._read() as s:
+            row = s.get(RunRow, run_id)
+            if row is None:
+                raise StoreError(f"unknown run {run_id}")
+            return cv.run_of(row)
+
+    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
+        q = select(RunRow).order_by(RunRow.created_at, RunRow.run_id)
+        if status is not None:
+            q = q.where(RunRow.status == check_status(status))
+        with self._read() as s:
+            return [cv.run_of(r) for r in s.scalars(q)]
+
+    def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
+        check_status(status)
+        with self._write() as s:
+            res = s.execute(update(RunRow).where(RunRow.run_id == run_id)
+                            .values(status=status, message=message, updated_at=time.time())
+                            .execution_options(synchronize_session=False))
+            if cast(CursorResult[Any], res).rowcount != 1:
+                raise StoreError(f"unknown run {run_id}")
+
+    # generations ------------------------------------------------------------------
+    def commit_generation(self, generation: GenerationRecord,
+                          individuals: list[IndividualRecord], engine_state: bytes,
+                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+        """One transaction; the conditional UPDATE of the run comes first and is the guard.
+
+        ``UPDATE runs ... WHERE generations_done = g`` matches no row on a gap
+        or a repeat (so nothing is written), and on SQLite it takes the write
+        lock before any insert.
+        """
+        g = generation
+        trajectories = list(trajectories or [])
+        check_generation_batch(g, individuals, trajectories)
+        with self._write() as s:
+            res = s.execute(
+                update(RunRow)
+                .where(RunRow.run_id == g.run_id, RunRow.generations_done == g.generation)
+                .values(generations_done=g.generation + 1, engine_state=bytes(engine_state),
+                        best_fitness=run_best(g), updated_at=time.time())
+                .execution_options(synchronize_session=False))
+            if cast(CursorResult[Any], res).rowcount != 1:
+                raise self._order_error(s, g)
+            s.execute(insert(GenerationRow), [cv.generation_row(g)])
+            self._write_individuals(s, individuals)
+            self._write_trajectories(s, trajectories)
+
+    def _order_error(self, s: Session, g: GenerationRecord) -> StoreError:
+        row = s.get(RunRow, g.run_id)
+        if row is None:
+            return StoreError(f"unknown run {g.run_id}")
+        return wrong_generation(g.run_id, g.generation, row.generations_done)
+
+    def _write_individuals(self, s: Session, individuals: list[IndividualRecord]) -> None:
+        """One executemany INSERT (Core: no ORM objects, the fast path)."""
+        if individuals:
+            s.execute(_INDIVIDUALS.insert(), [cv.individual_row(i) for i in individuals])
+
+    def _write_trajectories(self, s: Session, trajectories: list[TrajectoryRecord]) -> None:
+        """Replace by (run, generation, kind, index): delete the old rows, insert the new."""
+        rows = last_by_key(trajectories, lambda t: (t.run_id, t.generation, t.kind, t.index))
+        for run_id, gen, kind, index in rows:
+            s.execute(delete(TrajectoryRow).where(
+                TrajectoryRow.run_id == run_id, TrajectoryRow.generation == gen,
+                TrajectoryRow.kind == kind, TrajectoryRow.index == index))
+        if rows:
+            s.execute(insert(TrajectoryRow), [cv.trajectory_row(t) for t in rows.values()])
+
+    def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
+        q = (select(GenerationRow)
+             .where(GenerationRow.run_id == run_id, GenerationRow.generation >= since)
+             .order_by(GenerationRow.generation))
+        with self._read() as s:
+            return [cv.generation_of(r) for r in s.scalars(q)]
+
+    def list_individuals(self, run_id: str, generation: int) -> list[IndividualRecord]:
+        q = (select(IndividualRow)
+             .where(IndividualRow.run_id == run_id, IndividualRow.generation == generation)
+             .order_by(IndividualRow.index))
+        with self._read() as s:
+            return [cv.individual_of(r) for r in s.scalars(q)]
+
+    # trajectories and validations -------------------------------------------------
+    def add_trajectories(self, trajectories: list[TrajectoryRecord]) -> None:
+        check_trajectories(trajectories)
+        if not trajectories:
+            return
+        with self._write() as s:
+            self._require_runs(s, {t.run_id for t in trajectories})
+            self._write_trajectories(s, trajectories)
+
+    def list_trajectories(self, run_id: str, generation: int | None = None,
+                          kind: str | None = None) -> list[TrajectoryRecord]:
+        q = select(TrajectoryRow).where(TrajectoryRow.run_id == run_id)
+        if generation is not None:
+            q = q.where(TrajectoryRow.generation == generation)
+        if kind is not None:
+            q = q.where(TrajectoryRow.kind == kind)
+        q = q.order_by(TrajectoryRow.generation, TrajectoryRow.kind, TrajectoryRow.index)
+        with self._read() as s:
+            return [cv.trajectory_of(r) for r in s.scalars(q)]
+
+    def add_validation(self, validation: ValidationRecord) -> None:
+        with self._write() as s:
+            self._require_runs(s, {validation.run_id})
+            s.merge(ValidationRow(**cv.validation_row(validation)))
+
+    def list_validations(self, run_id: str) -> list[ValidationRecord]:
+        q = (select(ValidationRow).where(ValidationRow.run_id == run_id)
+             .order_by(ValidationRow.generation))
+        with self._read() as s:
+            return [cv.validation_of(r) for r in s.scalars(q)]
+
+    # jobs and workers -------------------------------------------------------------
+    def upsert_jobs(self, jobs: list[JobRecord]) -> None:
+        """Portable upsert: find which ids exist, bulk UPDATE those, bulk INSERT the rest."""
+        check_jobs(jobs)
+        rows = {k: cv.job_row(j) for k, j in last_by_key(jobs, lambda j: j.job_id).items()}
+        if not rows:
+            return
+        with self._write() as s:
+            self._require_runs(s, {r["run_id"] for r in rows.values()})
+            ids = list(rows)
+            existing: set[str] = set()
+            for i in range(0, len(ids), _CHUNK):
+                chunk = ids[i:i + _CHUNK]
+                existing.update(s.scalars(select(JobRow.job_id).where(JobRow.job_id.in_(chunk))))
+            old = [r for k, r in rows.items() if k in existing]
+            new = [r for k, r in rows.items() if k not in existing]
+            if old:
+                s.execute(update(JobRow), old)
+            if new:
+                s.execute(insert(JobRow), new)
+
+    def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
+        q = select(JobRow).where(JobRow.run_id == run_id)
+        if generation is not None:
+            q = q.where(JobRow.generation == generation)
+        with self._read() as s:
+            return [cv.job_of(r) for r in s.scalars(q.order_by(JobRow.generation, JobRow.job_id))]
+
+    def upsert_worker(self, worker: WorkerRecord) -> None:
+        with self._write() as s:
+            s.merge(WorkerRow(**cv.worker_row(worker)))
+
+    def list_workers(self, live_only: bool = False) -> list[WorkerRecord]:
+        q = select(WorkerRow)
+        if live_only:
+            q = q.where(WorkerRow.left_at.is_(None))
+        with self._read() as s:
+            rows = s.scalars(q.order_by(WorkerRow.joined_at, WorkerRow.worker_id))
+            return [cv.worker_of(r) for r in rows]
+
+    def close(self) -> None:
+        """Close every pooled connection (SQLite then checkpoints the WAL)."""
+        self._engine.dispose()

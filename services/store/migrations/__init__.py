@@ -1,0 +1,1 @@
+"""Alembic migrations of the store's schema (a package so installs ship them)."""
