@@ -1,0 +1,65 @@
+"""Record factories shared by the store tests (and the child processes they start)."""
+
+from __future__ import annotations
+
+import zlib
+
+import numpy as np
+
+from services.store import (
+    GenerationRecord,
+    IndividualRecord,
+    RunRecord,
+    Store,
+    TrajectoryRecord,
+)
+
+FITNESS_VALUES = [float("inf"), float("-inf"), 0.1, 1 / 3, 5e-324, 1.7976931348623157e308,
+                  -2.5, 1e-300, 12345.678901234567]
+
+
+def run(run_id: str = "r1", created_at: float = 100.0, status: str = "queued") -> RunRecord:
+    return RunRecord(run_id=run_id, name=f"run {run_id}",
+                     experiment={"algorithm": "gsyngp", "population": 4,
+                                 "robots": [1, 2, None], "nested": {"a": [[1.5, None]]}},
+                     seed=12345, status=status,  # type: ignore[arg-type]
+                     created_at=created_at, updated_at=created_at)
+
+
+def generation(run_id: str, g: int, best: float | None = None) -> GenerationRecord:
+    return GenerationRecord(run_id=run_id, generation=g,
+                            best_fitness=float(10 - g) if best is None else best,
+                            mean_fitness=20.5 + g, median_fitness=19.25, mean_size=31.0 / 3,
+                            best_size=17 + g, evaluations=40, seconds=1.25,
+                            committed_at=1000.0 + g, extra={"diversity": 0.3, "timings": [1, 2]})
+
+
+def individuals(run_id: str, g: int, n: int = 4) -> list[IndividualRecord]:
+    return [IndividualRecord(run_id=run_id, generation=g, index=i,
+                             payload={"sym": [i, g, 3], "par": [[0.5 * i, None], [None, None]],
+                                      "label": f"ind-{i}", "ok": True, "empty": []},
+                             fitness=FITNESS_VALUES[(i + g) % len(FITNESS_VALUES)],
+                             metrics=[{"fitness": 1.0 + i, "success": 0.0, "time_s": 120.0},
+                                      {"fitness": 2.0 + i, "success": 1.0, "time_s": 33.5}])
+            for i in range(n)]
+
+
+def trajectory(run_id: str, g: int, kind: str = "best", index: int = 0,
+               steps: int = 50, robots: int = 3) -> tuple[TrajectoryRecord, np.ndarray]:
+    rng = np.random.default_rng([abs(g), index, steps])
+    array = rng.normal(size=(steps, robots, 3)).astype(np.float32)
+    record = TrajectoryRecord(run_id=run_id, generation=g, kind=kind,  # type: ignore[arg-type]
+                              index=index, data=zlib.compress(array.tobytes()),
+                              shape=(steps, robots, 3),
+                              meta={"seed": 7 + index, "poses": [[0.0, 1.5, None]],
+                                    "outcome": "found"})
+    return record, array
+
+
+def state(g: int) -> bytes:
+    """Engine state bytes with every byte value (NULs included)."""
+    return bytes(range(256)) * 8 + g.to_bytes(4, "little") + b"\x00\x00"
+
+
+def commit(store: Store, run_id: str, g: int, n: int = 4) -> None:
+    store.commit_generation(generation(run_id, g), individuals(run_id, g, n), state(g))

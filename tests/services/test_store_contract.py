@@ -1,0 +1,301 @@
+"""One contract suite over both stores: MemoryStore and SQLAlchemyStore on a SQLite file."""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+import zlib
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from services.store import (
+    JobRecord,
+    MemoryStore,
+    SQLAlchemyStore,
+    Store,
+    StoreError,
+    ValidationRecord,
+    WorkerRecord,
+)
+from tests.services import store_records as rec
+
+
+@pytest.fixture(params=["memory", "sqlite"])
+def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
+    s: Store = (MemoryStore() if request.param == "memory"
+                else SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}"))
+    yield s
+    s.close()
+
+
+def _bits(x: float) -> str:
+    return struct.pack(">d", x).hex()
+
+
+# runs -------------------------------------------------------------------------------
+def test_run_round_trip(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    assert store.get_run("r1") == rec.run("r1")
+    got = store.get_run("r1")
+    assert got.generations_done == 0 and got.engine_state is None and got.best_fitness is None
+    assert got.experiment["nested"] == {"a": [[1.5, None]]}
+
+
+def test_duplicate_and_unknown_runs_raise(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    with pytest.raises(StoreError, match="r1 exists"):
+        store.create_run(rec.run("r1", created_at=5.0))
+    assert store.get_run("r1").created_at == 100.0
+    with pytest.raises(StoreError, match="unknown run nope"):
+        store.get_run("nope")
+    with pytest.raises(StoreError, match="status 'bogus'"):
+        store.create_run(rec.run("r2", status="bogus"))
+    assert [r.run_id for r in store.list_runs()] == ["r1"]
+
+
+def test_list_runs_oldest_first_and_by_status(store: Store) -> None:
+    for run_id, t in (("b", 300.0), ("a", 100.0), ("c", 200.0)):
+        store.create_run(rec.run(run_id, created_at=t))
+    store.set_run_status("c", "running")
+    assert [r.run_id for r in store.list_runs()] == ["a", "c", "b"]
+    assert [r.run_id for r in store.list_runs("running")] == ["c"]
+    assert [r.run_id for r in store.list_runs("queued")] == ["a", "b"]
+    assert store.list_runs("failed") == []
+
+
+def test_set_run_status(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    before = time.time()
+    store.set_run_status("r1", "failed", "worker pool died")
+    got = store.get_run("r1")
+    assert (got.status, got.message) == ("failed", "worker pool died")
+    assert got.updated_at >= before and got.created_at == 100.0
+    store.set_run_status("r1", "running")
+    assert (store.get_run("r1").status, store.get_run("r1").message) == ("running", "")
+    with pytest.raises(StoreError, match="unknown run"):
+        store.set_run_status("nope", "running")
+    with pytest.raises(StoreError, match="not one of"):
+        store.set_run_status("r1", "exploded")  # type: ignore[arg-type]
+    assert store.get_run("r1").status == "running"
+
+
+# generations ------------------------------------------------------------------------
+def test_commit_generation_advances_the_run(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    for g in range(3):
+        rec.commit(store, "r1", g)
+    got = store.get_run("r1")
+    assert got.generations_done == 3
+    assert got.engine_state == rec.state(2)
+    assert got.best_fitness == 8.0  # generation 2's best
+    assert [g.generation for g in store.list_generations("r1")] == [0, 1, 2]
+    assert store.list_generations("r1")[1] == rec.generation("r1", 1)
+
+
+@pytest.mark.parametrize("bad", [0, 2, 5, -1])
+def test_gap_or_repeat_raises_and_writes_nothing(store: Store, bad: int) -> None:
+    store.create_run(rec.run("r1"))
+    rec.commit(store, "r1", 0)
+    before_run = store.get_run("r1")
+    with pytest.raises(StoreError, match=f"generation {bad} is not the next one"):
+        store.commit_generation(rec.generation("r1", bad, best=-99.0),
+                                rec.individuals("r1", bad, 6), b"other",
+                                [rec.trajectory("r1", bad)[0]])
+    assert store.get_run("r1") == before_run
+    assert store.list_generations("r1") == [rec.generation("r1", 0)]
+    assert store.list_individuals("r1", 0) == rec.individuals("r1", 0)
+    if bad != 0:
+        assert store.list_individuals("r1", bad) == []
+    assert store.list_trajectories("r1") == []
+    rec.commit(store, "r1", 1)  # the right next one still works
+    assert store.get_run("r1").generations_done == 2
+
+
+def test_commit_to_unknown_run_raises(store: Store) -> None:
+    with pytest.raises(StoreError, match="unknown run ghost"):
+        rec.commit(store, "ghost", 0)
+    assert store.list_generations("ghost") == []
+
+
+def test_mismatched_batch_raises_and_writes_nothing(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    foreign = rec.individuals("r1", 0, 3) + rec.individuals("r1", 1, 1)
+    with pytest.raises(StoreError, match="committed with generation 0"):
+        store.commit_generation(rec.generation("r1", 0), foreign, b"s")
+    twice = rec.individuals("r1", 0, 3) + rec.individuals("r1", 0, 1)
+    with pytest.raises(StoreError, match="duplicate individual index"):
+        store.commit_generation(rec.generation("r1", 0), twice, b"s")
+    assert store.get_run("r1").generations_done == 0
+    assert store.list_generations("r1") == [] and store.list_individuals("r1", 0) == []
+
+
+def test_list_generations_since(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.create_run(rec.run("r2", created_at=101.0))
+    for g in range(5):
+        rec.commit(store, "r1", g)
+    rec.commit(store, "r2", 0)
+    assert [g.generation for g in store.list_generations("r1", since=3)] == [3, 4]
+    assert [g.generation for g in store.list_generations("r1", since=0)] == [0, 1, 2, 3, 4]
+    assert store.list_generations("r1", since=5) == []
+    assert [g.run_id for g in store.list_generations("r2")] == ["r2"]
+
+
+def test_individuals_round_trip_exactly(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    n = len(rec.FITNESS_VALUES)
+    inds = rec.individuals("r1", 0, n)
+    store.commit_generation(rec.generation("r1", 0), list(reversed(inds)), rec.state(0))
+    got = store.list_individuals("r1", 0)
+    assert got == inds  # ordered by index whatever the commit order
+    assert [_bits(i.fitness) for i in got] == [_bits(f) for f in rec.FITNESS_VALUES]
+    assert got[0].payload == {"sym": [0, 0, 3], "par": [[0.0, None], [None, None]],
+                              "label": "ind-0", "ok": True, "empty": []}
+    assert got[2].metrics[1] == {"fitness": 4.0, "success": 1.0, "time_s": 33.5}
+
+
+def test_nan_fitness_survives(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    ind = rec.individuals("r1", 0, 1)[0]
+    nan_ind = type(ind)(**{**ind.__dict__, "fitness": float("nan")})
+    store.commit_generation(rec.generation("r1", 0, best=float("nan")), [nan_ind], b"s")
+    assert np.isnan(store.list_individuals("r1", 0)[0].fitness)
+    assert np.isnan(store.list_generations("r1")[0].best_fitness)
+    assert store.get_run("r1").best_fitness is None
+
+
+def test_engine_state_bytes_exact(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    blob = np.random.default_rng(3).bytes(300_000) + b"\x00" * 10
+    store.commit_generation(rec.generation("r1", 0), rec.individuals("r1", 0), blob)
+    assert store.get_run("r1").engine_state == blob
+    assert len(store.get_run("r1").engine_state or b"") == 300_010
+
+
+def test_stored_data_is_detached_from_callers(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    inds = rec.individuals("r1", 0)
+    store.commit_generation(rec.generation("r1", 0), inds, b"s")
+    inds[0].payload["sym"].append(99)
+    inds[0].metrics.clear()
+    read = store.list_individuals("r1", 0)
+    read[1].payload["par"][0][0] = -1.0
+    store.get_run("r1").experiment["population"] = 0
+    again = store.list_individuals("r1", 0)
+    assert again[0].payload["sym"] == [0, 0, 3] and len(again[0].metrics) == 2
+    assert again[1].payload["par"][0][0] == 0.5
+    assert store.get_run("r1").experiment["population"] == 4
+
+
+# trajectories and validations -------------------------------------------------------
+def test_trajectories_round_trip(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    best0, array0 = rec.trajectory("r1", 0, steps=40, robots=2)
+    store.commit_generation(rec.generation("r1", 0), rec.individuals("r1", 0), b"s", [best0])
+    vals = [rec.trajectory("r1", 0, "validation", k) for k in (1, 0)]
+    store.add_trajectories([v for v, _ in vals])
+    got = store.list_trajectories("r1")
+    assert [(t.generation, t.kind, t.index) for t in got] == [
+        (0, "best", 0), (0, "validation", 0), (0, "validation", 1)]
+    assert got[0] == best0 and got[0].shape == (40, 2, 3)
+    decoded = np.frombuffer(zlib.decompress(got[0].data), np.float32).reshape(got[0].shape)
+    np.testing.assert_array_equal(decoded, array0)
+    assert got[2].meta == {"seed": 8, "poses": [[0.0, 1.5, None]], "outcome": "found"}
+    assert [t.index for t in store.list_trajectories("r1", 0, "validation")] == [0, 1]
+    assert store.list_trajectories("r1", 1) == [] and store.list_trajectories("r2") == []
+
+
+def test_add_trajectories_replaces_same_key(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    old, _ = rec.trajectory("r1", 3, "validation", 0, steps=10)
+    new, array = rec.trajectory("r1", 3, "validation", 0, steps=20)
+    store.add_trajectories([old])
+    store.add_trajectories([new])
+    got = store.list_trajectories("r1", kind="validation")
+    assert len(got) == 1 and got[0].shape == (20, 3, 3)
+    assert zlib.decompress(got[0].data) == array.tobytes()
+    with pytest.raises(StoreError, match="unknown run ghost"):
+        store.add_trajectories([rec.trajectory("ghost", 0)[0]])
+
+
+def test_validations(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.add_validation(ValidationRecord("r1", 10, {"success_rate": 0.9,
+                                                     "median_duration_s": None}, 5.0))
+    store.add_validation(ValidationRecord("r1", 2, {"success_rate": 0.5}, 4.0))
+    store.add_validation(ValidationRecord("r1", 10, {"success_rate": 0.95}, 6.0))
+    got = store.list_validations("r1")
+    assert [(v.generation, v.summary["success_rate"], v.created_at) for v in got] == [
+        (2, 0.5, 4.0), (10, 0.95, 6.0)]
+    with pytest.raises(StoreError, match="unknown run"):
+        store.add_validation(ValidationRecord("ghost", 0, {}, 1.0))
+    assert store.list_validations("ghost") == []
+
+
+# jobs and workers -------------------------------------------------------------------
+def _job(job_id: str, generation: int, state: str = "queued", attempt: int = 0,
+         worker: str | None = None) -> JobRecord:
+    return JobRecord(job_id=job_id, run_id="r1", generation=generation, attempt=attempt,
+                     state=state, worker_id=worker,  # type: ignore[arg-type]
+                     lease_deadline=None if worker is None else 1234.5,
+                     indices=[3 * generation, 3 * generation + 1], updated_at=10.0 + attempt)
+
+
+def test_jobs_upsert_and_list(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.upsert_jobs([_job("j1", 0), _job("j0", 0), _job("j2", 1)])
+    store.upsert_jobs([_job("j1", 0, "running", attempt=2, worker="w7"), _job("j3", 1)])
+    got = store.list_jobs("r1")
+    assert [j.job_id for j in got] == ["j0", "j1", "j2", "j3"]
+    assert got[1] == _job("j1", 0, "running", attempt=2, worker="w7")
+    assert got[1].lease_deadline == 1234.5 and got[2].indices == [3, 4]
+    assert [j.job_id for j in store.list_jobs("r1", generation=1)] == ["j2", "j3"]
+    store.upsert_jobs([_job("j2", 1, "done"), _job("j2", 1, "requeued", attempt=1)])
+    assert store.list_jobs("r1", 1)[0].state == "requeued"  # last of a batch wins
+    with pytest.raises(StoreError, match="unknown run"):
+        store.upsert_jobs([JobRecord("jx", "ghost", 0, 0, "queued", None, None, [], 0.0)])
+    with pytest.raises(StoreError, match="state 'lost'"):
+        store.upsert_jobs([_job("j9", 0, "lost")])
+    assert len(store.list_jobs("r1")) == 4
+
+
+def test_workers_upsert_and_live_only(store: Store) -> None:
+    store.upsert_worker(WorkerRecord("w2", "hostB", 4, 20.0, None, 0, 0.0))
+    store.upsert_worker(WorkerRecord("w1", "hostA", 2, 10.0, None, 0, 0.0))
+    store.upsert_worker(WorkerRecord("w3", "hostC", 1, 30.0, None, 0, 0.0))
+    store.upsert_worker(WorkerRecord("w1", "hostA", 2, 10.0, 50.0, 400, 10.0))
+    assert [w.worker_id for w in store.list_workers()] == ["w1", "w2", "w3"]
+    assert [w.worker_id for w in store.list_workers(live_only=True)] == ["w2", "w3"]
+    assert store.list_workers()[0] == WorkerRecord("w1", "hostA", 2, 10.0, 50.0, 400, 10.0)
+
+
+def test_concurrent_writers_in_one_process(store: Store) -> None:
+    """The coordinator's threads (run loops, API) share one store."""
+    run_ids = [f"t{k}" for k in range(4)]
+    for k, run_id in enumerate(run_ids):
+        store.create_run(rec.run(run_id, created_at=float(k)))
+    errors: list[BaseException] = []
+
+    def loop(run_id: str) -> None:
+        try:
+            for g in range(5):
+                rec.commit(store, run_id, g, n=20)
+                store.upsert_jobs([JobRecord(f"{run_id}-{g}", run_id, g, 0, "done", "w", None,
+                                             [g], 1.0)])
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=loop, args=(r,)) for r in run_ids]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    for run_id in run_ids:
+        assert store.get_run(run_id).generations_done == 5
+        assert len(store.list_individuals(run_id, 4)) == 20
+        assert len(store.list_jobs(run_id)) == 5
