@@ -5,7 +5,9 @@ order), each node's parameters in a fixed per-opcode order, the index of
 each function's second child, and ``cont[i]``, the node to run after the
 subtree of node ``i`` completes (−1: the tree has finished and restarts at
 the root). ``cont`` is static because a prefix tree fixes every node's
-parent, so the interpreter needs no stack.
+parent, so the interpreter needs no stack. A tree with ``Infotaxis()`` nodes
+also carries its robot-wide Infotaxis model (``infotaxis``, the float64
+:func:`common.infotaxis.model_vector`; empty for trees without one).
 """
 
 from __future__ import annotations
@@ -14,8 +16,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from common.gp import Genome, PrimitiveSet, validate
+from common.gp import Genome, PrimitiveSet, osl_primitives, validate
 from common.gp._kernels import subtree_ends
+from common.infotaxis import PlumeModel, model_vector
 
 __all__ = [
     "FUNCTION_OPS",
@@ -23,6 +26,7 @@ __all__ = [
     "CompiledController",
     "ControllerCompileError",
     "compile_controller",
+    "infotaxis_controller",
 ]
 
 # opcode → (symbol name, parameter names in kernel order)
@@ -42,6 +46,7 @@ OPCODES: dict[int, tuple[str, tuple[str, ...]]] = {
     18: ("Infotaxis", ()),
 }
 FUNCTION_OPS = (0, 1, 2, 3)
+INFOTAXIS_OP = 18
 _BY_NAME = {name: (op, params) for op, (name, params) in OPCODES.items()}
 N_PARAMS = 4
 
@@ -57,10 +62,20 @@ class CompiledController(NamedTuple):
     par: np.ndarray  # float64 [n, 4] parameters in OPCODES order, NaN unused
     second: np.ndarray  # int64 [n] first node of a function's second child, −1 for terminals
     cont: np.ndarray  # int64 [n] node to run after the subtree completes, −1 = restart
+    infotaxis: np.ndarray = np.zeros(0)  # float64 model_vector of Infotaxis(), or [0]
+
+    @property
+    def uses_infotaxis(self) -> bool:
+        return bool((self.op == INFOTAXIS_OP).any())
 
 
-def compile_controller(pset: PrimitiveSet, genome: Genome) -> CompiledController:
-    """Translate `genome` (of an OSL primitive set) for the episode kernel."""
+def compile_controller(pset: PrimitiveSet, genome: Genome,
+                       infotaxis: PlumeModel | None = None) -> CompiledController:
+    """Translate `genome` (of an OSL primitive set) for the episode kernel.
+
+    A genome with ``Infotaxis()`` nodes needs `infotaxis`, the model all of
+    them share (thesis 4.4); it is ignored for a genome without one.
+    """
     validate(pset, genome)
     n = len(genome)
     op = np.empty(n, dtype=np.int64)
@@ -72,9 +87,10 @@ def compile_controller(pset: PrimitiveSet, genome: Genome) -> CompiledController
                 f"node {i + 1}: symbol {sym.name!r} is not an odour-search primitive; "
                 f"allowed: {sorted(_BY_NAME)}")
         code, names = _BY_NAME[sym.name]
-        if code == 18:
+        if code == INFOTAXIS_OP and infotaxis is None:
             raise ControllerCompileError(
-                f"node {i + 1}: Infotaxis() needs the Infotaxis kernel, not available yet")
+                f"node {i + 1}: Infotaxis() needs Infotaxis parameters (Df, R, tau); pass "
+                "infotaxis=PlumeModel(...)")
         op[i] = code
         for k, name in enumerate(names):
             value = float(genome.par[i, pset.column(name)])
@@ -90,4 +106,21 @@ def compile_controller(pset: PrimitiveSet, genome: Genome) -> CompiledController
             second[i] = snd
             cont[first] = snd if op[i] == 2 else cont[i]  # Progn runs its second child next
             cont[snd] = cont[i]
-    return CompiledController(op, par, second, cont)
+    model = np.zeros(0)
+    if infotaxis is not None and (op == INFOTAXIS_OP).any():
+        try:
+            model = model_vector(infotaxis, 0.5)  # Δt is set per instance by run_episode
+        except ValueError as err:
+            raise ControllerCompileError(str(err)) from None
+    return CompiledController(op, par, second, cont, model)
+
+
+def infotaxis_controller(model: PlumeModel) -> CompiledController:
+    """A robot doing only Infotaxis: the one-node tree ``Infotaxis()``.
+
+    With ``model.update_every_steps = 1`` its map takes every step's
+    observation, the classic Infotaxis of EI and IDB (thesis 4.3).
+    """
+    pset = osl_primitives(infotaxis=True)
+    sym = np.array([pset.index("Infotaxis")], dtype=np.int32)
+    return compile_controller(pset, Genome(sym, np.full((1, pset.n_columns), np.nan)), model)

@@ -28,6 +28,8 @@ from common.controllers._kernel import (
     run_episode_kernel,
 )
 from common.controllers._random import MAX_ROBOTS
+from common.infotaxis._model import P_DT_OBS, P_EVERY
+from common.infotaxis._robot import InfotaxisBuffers, empty_buffers, make_buffers
 from common.sim import EnvironmentInstance, PlumeTape, World
 
 __all__ = ["EpisodeResult", "run_episode"]
@@ -55,6 +57,7 @@ class EpisodeResult:
     cross_n: np.ndarray
     down_n: np.ndarray
     trajectory: np.ndarray | None  # float32 [steps + 1, n, 3]: x, y, sensing
+    infotaxis: InfotaxisBuffers | None = None  # final maps / wind estimates, Infotaxis trees
 
     @property
     def success_any(self) -> bool:
@@ -76,7 +79,8 @@ class EpisodeResult:
 
 @njit(cache=True)
 def _episode_arrays(ctl: CompiledController, tape: PlumeTape, world: World, poses: np.ndarray,
-                    n_steps: int, seed: np.uint64, stop_on_first: bool, record: bool
+                    n_steps: int, seed: np.uint64, stop_on_first: bool, record: bool,
+                    info: InfotaxisBuffers
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]:
     """Allocate the state, run the kernel, pad the trajectory, measure final distances."""
     n = poses.shape[0]
@@ -92,7 +96,7 @@ def _episode_arrays(ctl: CompiledController, tape: PlumeTape, world: World, pose
     snap = np.zeros((n, 3))
     traj = np.zeros((n_steps + 1 if record else 0, n, 3), dtype=np.float32)
     steps = run_episode_kernel(ctl, tape, world, fs, ist, snap, traj, n_steps, seed,
-                               stop_on_first, record)
+                               stop_on_first, record, info)
     final = np.empty(n)
     for r in range(n):
         if record:  # a robot that stopped keeps its last pose in the remaining rows
@@ -117,12 +121,19 @@ def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: n
     n = poses.shape[0]
     if not 1 <= n <= MAX_ROBOTS:
         raise ValueError(f"robots must be in [1, {MAX_ROBOTS}], got {n}")
+    info = empty_buffers()
+    if ctl.infotaxis.size:
+        params = ctl.infotaxis.copy()
+        params[P_DT_OBS] = params[P_EVERY] * instance.config.dt_s
+        info = make_buffers(params, n, instance.world.width_m, instance.world.height_m)
     fs, ist, traj, steps, final = _episode_arrays(
         ctl, instance.tape, instance.world, np.ascontiguousarray(poses, dtype=np.float64),
-        instance.config.n_steps, np.uint64(seed & 0xFFFFFFFFFFFFFFFF), stop_on_first, record)
+        instance.config.n_steps, np.uint64(seed & 0xFFFFFFFFFFFFFFFF), stop_on_first, record,
+        info)
     return EpisodeResult(
         dt_s=instance.config.dt_s, steps_run=int(steps), success_step=ist[:, SUCCESS],
         final_distance_m=final, n_so=fs[:, N_SO], n_nso=fs[:, N_NSO], up_s=fs[:, UP_S],
         cross_s=fs[:, CROSS_S], down_s=fs[:, DOWN_S], up_n=fs[:, UP_N],
         cross_n=fs[:, CROSS_N], down_n=fs[:, DOWN_N], trajectory=traj if record else None,
+        infotaxis=info if ctl.infotaxis.size else None,
     )

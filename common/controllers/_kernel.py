@@ -17,6 +17,13 @@ Semantics (docs/controllers.md has the full table):
 
 Randomness comes from `episode_uniform(seed, step, robot, slot)`; slot 0 is
 the ±45° offset of a motion, slot 1 the crosswind side on a tie.
+
+Infotaxis (only when the `info` buffers are non-empty, so trees without it
+pay one branch per robot-step): every step each robot adds its anemometer
+reading and odour flag to its Infotaxis state, whose map is updated every
+`update_every_steps` steps (common/infotaxis/_robot.py); `Infotaxis()` is a
+motion to the centre of the neighbouring cell (or the robot's own) with the
+largest expected entropy reduction.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from numba import njit
 
 from common.controllers._compile import CompiledController
 from common.controllers._random import episode_uniform
+from common.infotaxis._robot import InfotaxisBuffers, infotaxis_goal, infotaxis_observe
 from common.sim import PlumeTape, World
 from common.sim._jit import hot_kernel
 from common.sim._motion import drive_step, motion_budget
@@ -115,11 +123,19 @@ def _set_goal(fs: np.ndarray, ist: np.ndarray, r: int, dx: float, dy: float, len
 @njit(cache=True, inline="always")
 def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.ndarray,
                     snap: np.ndarray, r: int, step: int, seed: np.uint64, tape: PlumeTape,
-                    world: World) -> None:
+                    world: World, info: InfotaxisBuffers) -> None:
     op = ctl.op[node]
     p = ctl.par[node]
     dt = tape.dt_s
     ist[r, MOTION_OP] = op
+    if op == 18:  # Infotaxis(): drive to the chosen cell's centre
+        ist[r, MOTION] = MOTION_MOVE
+        gx, gy = infotaxis_goal(info, r, fs[r, X], fs[r, Y])
+        fs[r, GX] = gx
+        fs[r, GY] = gy
+        dist = math.sqrt((gx - fs[r, X]) ** 2 + (gy - fs[r, Y]) ** 2)
+        ist[r, LEFT] = max(1, motion_budget(dist, world, dt))
+        return
     wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
     speed = math.sqrt(wu * wu + wv * wv)
     if speed > 1e-9:
@@ -195,7 +211,8 @@ def _next_segment(fs: np.ndarray, ist: np.ndarray, r: int, now: float, world: Wo
 
 @njit(cache=True, inline="always")
 def _decide(ctl: CompiledController, fs: np.ndarray, ist: np.ndarray, snap: np.ndarray,
-            r: int, step: int, seed: np.uint64, tape: PlumeTape, world: World) -> None:
+            r: int, step: int, seed: np.uint64, tape: PlumeTape, world: World,
+            info: InfotaxisBuffers) -> None:
     """Run the interpreter until robot r has a motion for this step."""
     now = step * tape.dt_s
     for _ in range(4 * ctl.op.shape[0] + 8):  # every pass either starts a motion or moves on
@@ -210,7 +227,7 @@ def _decide(ctl: CompiledController, fs: np.ndarray, ist: np.ndarray, snap: np.n
                 node = ctl.second[node]
         nxt = ctl.cont[node]
         ist[r, NODE] = nxt if nxt >= 0 else 0
-        _start_terminal(node, ctl, fs, ist, snap, r, step, seed, tape, world)
+        _start_terminal(node, ctl, fs, ist, snap, r, step, seed, tape, world, info)
         if ist[r, MOTION] == MOTION_MOVE:
             return
     ist[r, MOTION] = MOTION_MOVE  # unreachable in a valid tree; stand still
@@ -238,14 +255,17 @@ def _account(fs: np.ndarray, r: int, x0: float, y0: float, ux: float, uy: float,
 @hot_kernel
 def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, fs: np.ndarray,
                        ist: np.ndarray, snap: np.ndarray, traj: np.ndarray, n_steps: int,
-                       seed: np.uint64, stop_on_first: bool, record: bool) -> int:
+                       seed: np.uint64, stop_on_first: bool, record: bool,
+                       info: InfotaxisBuffers) -> int:
     """Run the episode in place on the state arrays; returns the number of steps run.
 
     `fs` [n, F_COLUMNS] and `ist` [n, I_COLUMNS] hold the robots' state (x, y,
     heading set by the caller, the rest zero; LAST_ODOUR = −1e30, SUCCESS = −1);
-    `snap` [n, 3] is scratch; `traj` [n_steps + 1, n, 3] is written when record.
+    `snap` [n, 3] is scratch; `traj` [n_steps + 1, n, 3] is written when record;
+    `info` holds the robots' Infotaxis state (empty for trees without it).
     """
     n = fs.shape[0]
+    info_on = info.post.shape[0] > 0
     dt = tape.dt_s
     remaining = n
     for step in range(n_steps + 1):
@@ -263,6 +283,9 @@ def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, f
                 traj[step, r, 0] = fs[r, X]
                 traj[step, r, 1] = fs[r, Y]
                 traj[step, r, 2] = fs[r, SENSING]
+            if info_on:
+                wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
+                infotaxis_observe(info, r, step, fs[r, X], fs[r, Y], wu, wv, on)
             if near_source(tape, world, fs[r, X], fs[r, Y]):
                 ist[r, SUCCESS] = step
                 remaining -= 1
@@ -281,7 +304,7 @@ def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, f
             else:
                 fs[r, N_NSO] += 1.0
             if ist[r, MOTION] == MOTION_NONE or ist[r, MOTION] == MOTION_SPIRAL_NEXT:
-                _decide(ctl, fs, ist, snap, r, step, seed, tape, world)
+                _decide(ctl, fs, ist, snap, r, step, seed, tape, world, info)
             x0 = fs[r, X]
             y0 = fs[r, Y]
             nx, ny, ex, ey, arrived = drive_step(world, x0, y0, fs[r, GX], fs[r, GY], dt)

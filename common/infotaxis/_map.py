@@ -35,17 +35,22 @@ from common.infotaxis._model import P_A, P_CELL, P_DF, P_DT_OBS, P_R, P_TAU, det
 
 __all__ = [
     "MOVES",
+    "POSTERIOR_FLOOR",
     "T_G",
     "T_HIT",
     "T_MISS",
     "bayes_update",
     "build_tables",
-    "expected_entropy_terms",
     "choose_move",
+    "expected_entropy_terms",
     "xlogx",
 ]
 
 T_MISS, T_HIT, T_G = range(3)
+# no cell's probability falls below this: a model that mismatches the plume
+# (hits all along a real plume's wide tail) would otherwise drive every
+# other cell to exactly 0 and freeze the map on one cell for good.
+POSTERIOR_FLOOR = 1e-12
 # the 9 moves (di, dj) in cells; ties go to the first listed
 MOVES = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1],
                   [0, 0]], dtype=np.int64)
@@ -81,17 +86,22 @@ def build_tables(params: np.ndarray, wx: float, wy: float, speed: float,
 
 
 @njit(cache=True, inline="always")
-def bayes_update(post: np.ndarray, tables: np.ndarray, ci: int, cj: int, hit: bool) -> bool:
+def bayes_update(post: np.ndarray, tables: np.ndarray, ci: int, cj: int, hit: bool,
+                 not_found: float) -> bool:
     """Multiply `post` [ny, nx] by the likelihood of the outcome at cell (ci, cj), normalise.
 
+    The likelihood is the hit/miss probability times, for the robot's own
+    cell, `not_found` = P(not found yet | source there) (model.not_found_factor).
     An outcome the model gives (numerically) zero probability everywhere is
-    ignored (returns False) rather than zeroing the map.
+    ignored (returns False) rather than zeroing the map. Cells are kept
+    at ≥ POSTERIOR_FLOOR (so the map sums to 1 within nx·ny·POSTERIOR_FLOOR).
     """
     ny, nx = post.shape
     k = T_HIT if hit else T_MISS
     oj = cj + ny - 1
     oi = ci + nx - 1
-    total = 0.0
+    own = tables[k, ny - 1, nx - 1]
+    total = post[cj, ci] * own * (not_found - 1.0)
     for j in range(ny):
         row = tables[k, oj - j]
         for i in range(nx):
@@ -102,7 +112,8 @@ def bayes_update(post: np.ndarray, tables: np.ndarray, ci: int, cj: int, hit: bo
     for j in range(ny):
         row = tables[k, oj - j]
         for i in range(nx):
-            post[j, i] = post[j, i] * row[oi - i] * inv
+            post[j, i] = max(post[j, i] * row[oi - i] * inv, POSTERIOR_FLOOR)
+    post[cj, ci] = max(post[cj, ci] * not_found, POSTERIOR_FLOOR)
     return True
 
 

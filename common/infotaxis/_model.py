@@ -33,6 +33,7 @@ __all__ = [
     "P_DF",
     "P_DT_OBS",
     "P_EVERY",
+    "P_NOT_FOUND",
     "P_R",
     "P_TAU",
     "P_TOL_DIR",
@@ -41,11 +42,13 @@ __all__ = [
     "correlation_length",
     "detection_rate",
     "model_vector",
+    "not_found_factor",
 ]
 
 # layout of the float64 parameter vector the kernels read
-(P_DF, P_R, P_TAU, P_A, P_CELL, P_DT_OBS, P_EVERY, P_TOL_DIR, P_TOL_SPEED) = range(9)
-N_PARAMS = 9
+(P_DF, P_R, P_TAU, P_A, P_CELL, P_DT_OBS, P_EVERY, P_TOL_DIR, P_TOL_SPEED,
+ P_NOT_FOUND) = range(10)
+N_PARAMS = 10
 
 
 class PlumeModel(NamedTuple):
@@ -58,6 +61,8 @@ class PlumeModel(NamedTuple):
     The wind estimate (running mean of the anemometer) rebuilds the model's
     tables when its direction moves by more than `wind_tolerance_rad` or its
     speed by more than the fraction `wind_tolerance_speed`.
+    `success_radius_m` (the environment's) sets how much "not found yet" says
+    about the robot's own cell, see :func:`not_found_factor`.
     """
 
     df_m2ps: float
@@ -68,6 +73,7 @@ class PlumeModel(NamedTuple):
     update_every_steps: int = 1
     wind_tolerance_rad: float = 0.02
     wind_tolerance_speed: float = 0.02
+    success_radius_m: float = 0.5
 
 
 def model_vector(model: PlumeModel, dt_s: float) -> np.ndarray:
@@ -82,10 +88,24 @@ def model_vector(model: PlumeModel, dt_s: float) -> np.ndarray:
     v[P_EVERY] = model.update_every_steps
     v[P_TOL_DIR] = model.wind_tolerance_rad
     v[P_TOL_SPEED] = model.wind_tolerance_speed
+    v[P_NOT_FOUND] = not_found_factor(model.success_radius_m, model.cell_m)
     if min(model.df_m2ps, model.rate_hz, model.tau_s, model.sensor_radius_m,
            model.cell_m) <= 0 or model.update_every_steps < 1:
         raise ValueError(f"Infotaxis parameters must be positive, got {model}")
     return v
+
+
+def not_found_factor(success_radius_m: float, cell_m: float) -> float:
+    """P(source not found | source in the robot's cell), robot at the cell centre.
+
+    The source is found within the success radius: of a cell of side c,
+    the disc π·r² around the robot is ruled out, so the cell keeps the
+    fraction max(0, 1 − π r²/c²) of its probability (0.215 for r = 0.5 m,
+    c = 1 m; 0 when the disc covers the cell). Vergassola's version sets the
+    cell to 0, which on 1 m cells would rule out sources the robot missed
+    by 0.6 m for good.
+    """
+    return max(0.0, 1.0 - math.pi * success_radius_m**2 / cell_m**2)
 
 
 @njit(cache=True, inline="always")

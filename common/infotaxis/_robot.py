@@ -8,7 +8,7 @@ estimate, shared by every `Infotaxis()` node of its tree (thesis 4.4).
 - Map update, in the background every `update_every_steps` steps: one Bayes
   update at the robot's cell with "hit" = odour sensed on any step since
   the previous update, over Δt = update_every_steps·dt (P(miss) =
-  exp(−R·Δt)).
+  exp(−R·Δt)), times P(not found yet) for the robot's own cell.
 - Tables (see _map) are rebuilt when the wind estimate has moved past the
   tolerances since they were built (and on first use).
 - A move: the neighbouring cell (or the robot's own) with the largest
@@ -27,7 +27,14 @@ import numpy as np
 from numba import njit
 
 from common.infotaxis._map import MOVES, bayes_update, build_tables, choose_move
-from common.infotaxis._model import N_PARAMS, P_CELL, P_EVERY, P_TOL_DIR, P_TOL_SPEED
+from common.infotaxis._model import (
+    N_PARAMS,
+    P_CELL,
+    P_EVERY,
+    P_NOT_FOUND,
+    P_TOL_DIR,
+    P_TOL_SPEED,
+)
 
 __all__ = [
     "W_COLUMNS",
@@ -80,9 +87,9 @@ def empty_buffers() -> InfotaxisBuffers:
 
 @njit(cache=True, inline="always")
 def robot_cell(params: np.ndarray, post: np.ndarray, x: float, y: float) -> tuple[int, int]:
-    """(i, j) of the cell holding (x, y) m, clamped to the grid."""
+    """(i, j) of the cell holding (x, y) m, clamped to the grid `post` [ny, nx]."""
     c = params[P_CELL]
-    ny, nx = post.shape[1], post.shape[2]
+    ny, nx = post.shape
     i = min(max(int(math.floor(x / c)), 0), nx - 1)
     j = min(max(int(math.floor(y / c)), 0), ny - 1)
     return i, j
@@ -127,7 +134,8 @@ def infotaxis_observe(buf: InfotaxisBuffers, r: int, step: int, x: float, y: flo
     if (step + 1) % every == 0:
         _ensure_tables(buf, r)
         i, j = robot_cell(buf.params, buf.post[r], x, y)
-        bayes_update(buf.post[r], buf.tables[r], i, j, w[r, W_HIT] != 0.0)
+        bayes_update(buf.post[r], buf.tables[r], i, j, w[r, W_HIT] != 0.0,
+                     buf.params[P_NOT_FOUND])
         w[r, W_HIT] = 0.0
         w[r, W_UPDATES] += 1.0
 

@@ -52,7 +52,7 @@ def _search(true_tables: np.ndarray, tables: np.ndarray, post: np.ndarray, src_i
             return t
         hit = np.random.random() < true_tables[T_HIT, cj - src_j + ny - 1,
                                                ci - src_i + nx - 1]
-        bayes_update(post, tables, ci, cj, hit)
+        bayes_update(post, tables, ci, cj, hit, 0.0)  # entering the cell finds it
         m = choose_move(post, tables, ci, cj)
         di, dj = MOVES[m, 0], MOVES[m, 1]
         ci += di

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+FLOOR = 1e-12
 MOVES = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1), (0, 0)]
 
 
@@ -36,10 +37,17 @@ def likelihood(post_shape: tuple[int, int], cell: float, ci: int, cj: int, hit: 
 
 
 def update(post: np.ndarray, cell: float, ci: int, cj: int, hit: bool, dt: float,
-           wind: tuple[float, float], model: tuple[float, float, float, float]) -> np.ndarray:
-    """Bayes: posterior ∝ prior × P(outcome | source cell) (P(hit) via expm1: exact for tiny rates)."""
-    new = post * likelihood(post.shape, cell, ci, cj, hit, dt, wind, model)
-    return new / new.sum()
+           wind: tuple[float, float], model: tuple[float, float, float, float],
+           not_found: float) -> np.ndarray:
+    """Bayes: posterior ∝ prior × P(outcome, not found yet | source cell).
+
+    P(hit) via expm1 (exact for tiny rates); the robot's own cell also has
+    the factor `not_found`; no cell ends below FLOOR.
+    """
+    lik = likelihood(post.shape, cell, ci, cj, hit, dt, wind, model)
+    lik[cj, ci] *= not_found
+    new = post * lik
+    return np.maximum(new / new.sum(), FLOOR)
 
 
 def entropy(p: np.ndarray) -> float:

@@ -56,10 +56,11 @@ def test_bayes_update_equals_reference(case: tuple) -> None:
     expected = post.copy()
     for _ in range(12):
         ci, cj, hit = int(rng.integers(nx)), int(rng.integers(ny)), bool(rng.random() < 0.4)
-        assert bayes_update(post, tables, ci, cj, hit)
-        expected = ref.update(expected, cell, ci, cj, hit, dt, wind, model)
+        not_found = float(rng.choice([0.0, 0.215, 1.0]))
+        assert bayes_update(post, tables, ci, cj, hit, not_found)
+        expected = ref.update(expected, cell, ci, cj, hit, dt, wind, model, not_found)
         np.testing.assert_allclose(post, expected, rtol=1e-12, atol=1e-300)
-    assert post.sum() == pytest.approx(1.0, abs=1e-12)
+    assert post.sum() == pytest.approx(1.0, abs=ny * nx * 1e-12)  # floor: 1e-12 per cell
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -112,5 +113,5 @@ def test_impossible_outcome_leaves_map_unchanged() -> None:
     tables = _tables(4, 4, 1.0, (0.5, 0.0), (1.0, 1e-305, 1.0, 0.1), 0.5)
     post = _posterior(4, 4, 3)
     before = post.copy()
-    assert not bayes_update(post, tables, 0, 0, True)
+    assert not bayes_update(post, tables, 0, 0, True, 0.2)
     np.testing.assert_array_equal(post, before)

@@ -2,8 +2,8 @@
 
 True model Df = 1 m²/s, R = 10 /s, τ = 100 s (a = 0.1 m, V = 0.5 m/s): a
 broad plume. With the true parameters ≥ 90 % of 100 searches must find the
-source within 600 s; with parameters 30× too diffusive or 100× too weak the
-success rate must drop by at least 30 points. Printed by
+source within 600 s; with parameters 30× too diffusive, or a plume 10× too
+narrow (Df/10, 10 R, τ/10), the success rate must drop by at least 30 points. Printed by
 `bench/infotaxis.py --synthetic` too (docs/infotaxis.md).
 """
 
@@ -23,7 +23,8 @@ def test_true_parameters_find_the_source() -> None:
 
 def test_wrong_parameters_do_measurably_worse() -> None:
     good = synthetic_searches(TRUE, TRUE, searches=100, seed=0).success_rate
-    for wrong in (TRUE._replace(df_m2ps=30.0), TRUE._replace(rate_hz=0.1)):
+    narrow = TRUE._replace(df_m2ps=0.1, rate_hz=100.0, tau_s=10.0)
+    for wrong in (TRUE._replace(df_m2ps=30.0), narrow):
         bad = synthetic_searches(TRUE, wrong, searches=100, seed=0).success_rate
         assert bad <= good - 0.3, wrong
 
