@@ -1,0 +1,225 @@
+"""SQLite-specific store behaviour: WAL, migrations, crashes, reopening, a second reader."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import sqlalchemy as sa
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.runtime.migration import MigrationContext
+
+from services.store import MemoryStore, SQLAlchemyStore, StoreError, open_store
+from services.store._migrate import alembic_config, current_revision, head_revision
+from services.store._models import Base
+from tests.services import store_records as rec
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _sqlite(path: Path) -> SQLAlchemyStore:
+    return SQLAlchemyStore(f"sqlite:///{path}")
+
+
+def _child(code: str, *args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def test_wal_and_pragmas_on_every_connection(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    store.create_run(rec.run("r1"))
+    with store.engine.connect() as conn:
+        pragma = {name: conn.exec_driver_sql(f"PRAGMA {name}").scalar()
+                  for name in ("journal_mode", "synchronous", "foreign_keys", "busy_timeout")}
+    assert pragma == {"journal_mode": "wal", "synchronous": 1, "foreign_keys": 1,
+                      "busy_timeout": 30000}
+    assert (tmp_path / "s.db-wal").exists()
+    store.close()
+    raw = sqlite3.connect(tmp_path / "s.db")  # WAL is persistent in the file itself
+    assert raw.execute("PRAGMA journal_mode").fetchone() == ("wal",)
+    raw.close()
+
+
+def test_migrated_schema_matches_the_models(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    with store.engine.connect() as conn:
+        assert compare_metadata(MigrationContext.configure(conn), Base.metadata) == []
+        tables = set(sa.inspect(conn).get_table_names())
+    assert tables == {"alembic_version", "runs", "generations", "individuals", "jobs",
+                      "workers", "trajectories", "validations"}
+    assert current_revision(store.engine) == head_revision() == "0001"
+    # the comparison is not blind: a column the migration lacks is reported
+    extended = sa.MetaData()
+    for table in Base.metadata.tables.values():
+        table.to_metadata(extended)
+    sa.Table("runs", extended, sa.Column("priority", sa.Integer()), extend_existing=True)
+    with store.engine.connect() as conn:
+        diff = compare_metadata(MigrationContext.configure(conn), extended)
+    assert [(d[0], d[3].name) for d in diff] == [("add_column", "priority")]
+
+
+def test_downgrade_and_upgrade_again(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    cfg = alembic_config()
+    with store.engine.begin() as conn:
+        cfg.attributes["connection"] = conn
+        command.downgrade(cfg, "base")
+    assert set(sa.inspect(store.engine).get_table_names()) == {"alembic_version"}
+    store.close()
+    again = _sqlite(tmp_path / "s.db")  # opening upgrades to head
+    again.create_run(rec.run("r1"))
+    assert again.get_run("r1").run_id == "r1"
+
+
+def test_open_store_forms(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    assert isinstance(open_store("memory"), MemoryStore)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # migrations are found from any working directory
+    store = open_store("data/runs.db")
+    assert isinstance(store, SQLAlchemyStore)
+    assert store.url == f"sqlite:///{elsewhere / 'data' / 'runs.db'}"
+    store.create_run(rec.run("r1"))
+    store.close()
+    monkeypatch.chdir(tmp_path)
+    assert open_store(elsewhere / "data" / "runs.db").get_run("r1").seed == 12345
+    url_store = open_store("sqlite://")  # in-memory SQLite through a URL
+    url_store.create_run(rec.run("m"))
+    assert [r.run_id for r in url_store.list_runs()] == ["m"]
+
+
+def test_reopening_sees_everything(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    store.create_run(rec.run("r1"))
+    for g in range(3):
+        store.commit_generation(rec.generation("r1", g), rec.individuals("r1", g, 7),
+                                rec.state(g), [rec.trajectory("r1", g)[0]])
+    store.set_run_status("r1", "paused", "user")
+    seen = (store.get_run("r1"), store.list_generations("r1"),
+            [store.list_individuals("r1", g) for g in range(3)], store.list_trajectories("r1"))
+    store.close()
+    again = _sqlite(tmp_path / "s.db")
+    assert (again.get_run("r1"), again.list_generations("r1"),
+            [again.list_individuals("r1", g) for g in range(3)],
+            again.list_trajectories("r1")) == seen
+    rec.commit(again, "r1", 3)  # and it continues where it was
+    assert again.get_run("r1").generations_done == 4
+
+
+def test_exception_inside_the_transaction_leaves_the_previous_state(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    store.create_run(rec.run("r1"))
+    rec.commit(store, "r1", 0)
+    before = store.get_run("r1")
+
+    def crash(self: SQLAlchemyStore, *_: object) -> None:
+        raise OSError("disk pulled out after the individuals were inserted")
+
+    monkeypatch.setattr(SQLAlchemyStore, "_write_trajectories", crash)
+    with pytest.raises(OSError, match="disk pulled out"):
+        store.commit_generation(rec.generation("r1", 1), rec.individuals("r1", 1, 50),
+                                b"new state", [rec.trajectory("r1", 1)[0]])
+    assert store.get_run("r1") == before
+    assert len(store.list_generations("r1")) == 1 and store.list_individuals("r1", 1) == []
+    monkeypatch.undo()
+    rec.commit(store, "r1", 1)
+    assert store.get_run("r1").generations_done == 2
+
+
+_KILLED_WRITER = """
+import sys, time
+from services.store import SQLAlchemyStore
+from tests.services import store_records as rec
+store = SQLAlchemyStore("sqlite:///" + sys.argv[1])
+store.create_run(rec.run("r1"))
+for g in range(3):
+    rec.commit(store, "r1", g, n=200)
+def hang(self, session, trajectories):
+    session.flush()
+    print("INSIDE", flush=True)
+    time.sleep(60)
+SQLAlchemyStore._write_trajectories = hang
+rec.commit(store, "r1", 3, n=200)
+"""
+
+
+def test_kill_9_mid_commit_keeps_the_committed_generations(tmp_path: Path) -> None:
+    path = tmp_path / "s.db"
+    child = _child(_KILLED_WRITER, str(path))
+    assert child.stdout is not None
+    line = child.stdout.readline()
+    assert line == "INSIDE\n", child.communicate()[1]
+    os.kill(child.pid, signal.SIGKILL)  # generation 3 is written but not committed
+    child.wait(10)
+    raw = sqlite3.connect(path)
+    assert raw.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+    raw.close()
+    store = _sqlite(path)
+    run = store.get_run("r1")
+    assert (run.generations_done, run.engine_state) == (3, rec.state(2))
+    assert [g.generation for g in store.list_generations("r1")] == [0, 1, 2]
+    assert [len(store.list_individuals("r1", g)) for g in range(4)] == [200, 200, 200, 0]
+    rec.commit(store, "r1", 3)
+    assert store.get_run("r1").generations_done == 4
+
+
+_READER = """
+import json, sys
+from services.store import SQLAlchemyStore, StoreError
+store = SQLAlchemyStore("sqlite:///" + sys.argv[1])
+print("READY", flush=True)
+seen, errors, reads = [], [], 0
+while True:
+    run = store.get_run("r1")
+    gens = store.list_generations("r1")
+    reads += 1
+    if len(gens) < run.generations_done:
+        errors.append(f"{len(gens)} generations but {run.generations_done} done")
+    if gens and len(store.list_individuals("r1", gens[-1].generation)) != 100:
+        errors.append(f"generation {gens[-1].generation} partly visible")
+    if not seen or seen[-1] != run.generations_done:
+        seen.append(run.generations_done)
+    if run.status == "finished":
+        break
+print(json.dumps({"seen": seen, "errors": errors, "reads": reads}))
+"""
+
+
+def test_a_second_process_reads_while_the_first_writes(tmp_path: Path) -> None:
+    path = tmp_path / "s.db"
+    store = _sqlite(path)
+    store.create_run(rec.run("r1"))
+    reader = _child(_READER, str(path))
+    assert reader.stdout is not None
+    assert reader.stdout.readline() == "READY\n", reader.communicate()[1]
+    for g in range(15):
+        rec.commit(store, "r1", g, n=100)
+        time.sleep(0.02)
+    store.set_run_status("r1", "finished")
+    out, err = reader.communicate(timeout=30)
+    assert reader.returncode == 0, err
+    result = json.loads(out)
+    assert result["errors"] == []
+    assert result["seen"] == sorted(result["seen"]) and result["seen"][-1] == 15
+    assert len(result["seen"]) >= 3  # it saw the run progress, not just the end
+
+
+def test_integrity_error_becomes_store_error(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    store.create_run(rec.run("r1"))
+    with store.engine.begin() as conn:  # a generation row the run does not know about
+        conn.execute(sa.text("INSERT INTO generations VALUES "
+                             "('r1', 0, 1, 1, 1, 1, 1, 1, 1, 1, '{}')"))
+    with pytest.raises(StoreError, match="rejected by the database"):
+        rec.commit(store, "r1", 0)
+    assert store.get_run("r1").generations_done == 0
