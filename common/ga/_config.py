@@ -1,0 +1,75 @@
+"""GA parameters: thesis 4.3.1 (EI/IDB) plus the Table 4.2 settings it shares with GSynGP."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from common.gp._selection import immigrant_counts
+
+__all__ = ["EI_BOUNDS", "EI_GENES", "GAConfig"]
+
+EI_GENES = ("df", "r", "tau")
+# thesis 4.3.1: Df ∈ [0.01, 10] m²/s, R ∈ [0.1, 500] /s, τ ∈ [0.5, 1000] s
+EI_BOUNDS = ((0.01, 10.0), (0.1, 500.0), (0.5, 1000.0))
+
+
+@dataclass(frozen=True)
+class GAConfig:
+    """A real-vector GA: LHS init, arithmetic crossover, Gaussian mutation, bounds.
+
+    `mutation_rate` is per gene (1 %), each gene's σ = `sigma_fraction` ×
+    its domain width (1/10). ``random_immigrants`` / ``elitist_immigrants``
+    default (None) to 7 % and 3 % of the population, as in the GP engine.
+    """
+
+    genes: tuple[str, ...] = EI_GENES
+    bounds: tuple[tuple[float, float], ...] = EI_BOUNDS
+    population_size: int = 500
+    crossover_rate: float = 0.7
+    alpha: float = 0.5
+    mutation_rate: float = 0.01
+    sigma_fraction: float = 0.1
+    elite_size: int = 3
+    tournament_size: int = 2
+    random_immigrants: int | None = None
+    elitist_immigrants: int | None = None
+
+    def __post_init__(self) -> None:
+        if len(self.genes) != len(self.bounds) or not self.genes:
+            raise ValueError("genes and bounds must have the same, non-zero length")
+        for name, (lo, hi) in zip(self.genes, self.bounds, strict=True):
+            if not lo < hi:
+                raise ValueError(f"bounds of {name}: need lo < hi, got [{lo}, {hi}]")
+        for name in ("crossover_rate", "alpha", "mutation_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+        if self.tournament_size < 1 or self.elite_size < 0:
+            raise ValueError("tournament_size must be >= 1 and elite_size >= 0")
+        n_rand, n_elit = self.immigrants
+        if min(n_rand, n_elit) < 0 or self.population_size - self.elite_size - n_rand - n_elit < 1:
+            raise ValueError(f"population_size {self.population_size} leaves no room for "
+                             f"variation after elite {self.elite_size} and immigrants "
+                             f"{n_rand}+{n_elit}")
+
+    @property
+    def immigrants(self) -> tuple[int, int]:
+        """(random, elitist) immigrants per generation."""
+        r, e = immigrant_counts(self.population_size)
+        return (r if self.random_immigrants is None else self.random_immigrants,
+                e if self.elitist_immigrants is None else self.elitist_immigrants)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict (tuples become lists)."""
+        d = asdict(self)
+        d["genes"] = list(self.genes)
+        d["bounds"] = [list(b) for b in self.bounds]
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> GAConfig:
+        """Inverse of :meth:`to_dict`."""
+        d = dict(data)
+        d["genes"] = tuple(d["genes"])
+        d["bounds"] = tuple(tuple(b) for b in d["bounds"])
+        return cls(**d)
