@@ -3,7 +3,8 @@
 Commits generations of 500 individuals (a realistic genome payload and 5
 evaluations' metrics each) to a fresh SQLite file in WAL mode, the way the
 coordinator does after every tell, and to the in-memory store. The last line
-is one JSON object (sqlite_commit_ms_median, sqlite_commit_ms_p90, ...).
+is one JSON object (sqlite_commit_ms_median, sqlite_commit_ms_p90, ...); the
+*_cpu_ms_* figures are this process's CPU time, steadier on a loaded machine.
 """
 
 import json
@@ -36,20 +37,22 @@ def _individuals(rng: random.Random, generation: int, n: int) -> list[Individual
     return out
 
 
-def _commit_ms(store: Store, generations: int, n: int) -> list[float]:
+def _commit_ms(store: Store, generations: int, n: int) -> tuple[list[float], list[float]]:
+    """Wall-clock and this process's CPU ms per commit (CPU time ignores other load)."""
     rng = random.Random(0)
     store.create_run(RunRecord("bench", "bench", {"population": n}, 0, "running", 0.0, 0.0))
     state = rng.randbytes(200_000)  # a population-sized engine state
-    times = []
+    times, cpu = [], []
     for g in range(generations):
         inds = _individuals(rng, g, n)
         traj = [TrajectoryRecord("bench", g, "best", 0, rng.randbytes(50_000), (1000, 4, 3))]
         gen = GenerationRecord("bench", g, 0.1, 0.5, 0.4, 20.0, 17, n * 5, 1.0, time.time())
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         store.commit_generation(gen, inds, state, traj)
         times.append(1000 * (time.perf_counter() - t0))
+        cpu.append(1000 * (time.process_time() - c0))
     store.close()
-    return times
+    return times, cpu
 
 
 def main() -> None:
@@ -59,10 +62,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         sqlite = _commit_ms(open_store(Path(tmp) / "bench.db"), generations, n)
     memory = _commit_ms(open_store("memory"), generations, n)
-    for name, times in (("sqlite", sqlite), ("memory", memory)):
+    for name, (times, cpu) in (("sqlite", sqlite), ("memory", memory)):
         result[f"{name}_commit_ms_median"] = round(statistics.median(times), 2)
         result[f"{name}_commit_ms_p90"] = round(sorted(times)[int(0.9 * len(times))], 2)
         result[f"{name}_commit_ms_max"] = round(max(times), 2)
+        result[f"{name}_commit_cpu_ms_median"] = round(statistics.median(cpu), 2)
     for key, value in result.items():
         print(f"{key:28s} {value}")
     print(json.dumps(result))

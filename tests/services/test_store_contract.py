@@ -1,7 +1,12 @@
-"""One contract suite over both stores: MemoryStore and SQLAlchemyStore on a SQLite file."""
+"""One contract suite over both stores: MemoryStore and SQLAlchemyStore on a SQLite file.
+
+Set PLUMEFORGE_TEST_POSTGRES_URL (e.g. postgresql+psycopg://postgres@127.0.0.1:5432/test,
+a database the suite may wipe) to run it on PostgreSQL too.
+"""
 
 from __future__ import annotations
 
+import os
 import struct
 import threading
 import time
@@ -11,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sqlalchemy as sa
 
 from services.store import (
     JobRecord,
@@ -23,11 +29,28 @@ from services.store import (
 )
 from tests.services import store_records as rec
 
+POSTGRES_URL = os.environ.get("PLUMEFORGE_TEST_POSTGRES_URL")
 
-@pytest.fixture(params=["memory", "sqlite"])
+
+def _fresh_postgres(url: str) -> SQLAlchemyStore:
+    engine = sa.create_engine(url)
+    with engine.begin() as conn:
+        conn.exec_driver_sql("DROP SCHEMA public CASCADE")
+        conn.exec_driver_sql("CREATE SCHEMA public")
+    engine.dispose()
+    return SQLAlchemyStore(url)
+
+
+@pytest.fixture(params=["memory", "sqlite", "postgresql"])
 def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
-    s: Store = (MemoryStore() if request.param == "memory"
-                else SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}"))
+    if request.param == "memory":
+        s: Store = MemoryStore()
+    elif request.param == "sqlite":
+        s = SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}")
+    elif POSTGRES_URL:
+        s = _fresh_postgres(POSTGRES_URL)
+    else:
+        pytest.skip("PLUMEFORGE_TEST_POSTGRES_URL not set")
     yield s
     s.close()
 
