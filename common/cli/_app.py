@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from importlib.metadata import entry_points
+
 import typer
 
 app = typer.Typer(
@@ -21,7 +23,12 @@ def main() -> None:
     from common.cli import (
         _controller_commands,  # noqa: F401
         _gp_commands,  # noqa: F401
+        _infotaxis_commands,  # noqa: F401
         _sim_commands,  # noqa: F401
     )
 
+    # Service and worker commands register themselves through an entry point, so
+    # that common/ never imports services/ or workers/ (ARCHITECTURE.md).
+    for entry in entry_points(group="plumeforge.commands"):
+        entry.load()(app)
     app()

@@ -12,7 +12,12 @@ from common.config._environment import (
     SourceConfig,
     WindConfig,
 )
-from common.config._experiment import ExperimentConfig
+from common.config._experiment import (
+    INFOTAXIS_PARAMS_FORMAT,
+    ExperimentConfig,
+    InfotaxisSettings,
+    read_infotaxis_params,
+)
 from common.config._loading import (
     ConfigError,
     configs_dir,
@@ -25,12 +30,14 @@ from common.config._loading import (
 )
 
 __all__ = [
+    "INFOTAXIS_PARAMS_FORMAT",
     "ArenaConfig",
     "CircleObstacle",
     "ConfigError",
     "EnvironmentConfig",
     "ExperimentConfig",
     "FilamentConfig",
+    "InfotaxisSettings",
     "Rect",
     "RectObstacle",
     "RobotConfig",
@@ -44,4 +51,5 @@ __all__ = [
     "load_environment",
     "load_experiment",
     "parse_environment",
+    "read_infotaxis_params",
 ]

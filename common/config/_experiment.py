@@ -1,24 +1,95 @@
 """Experiment configuration: what to evolve, where, and with which parameters.
 
 Defaults are the thesis's (Table 4.2; F2 with 3 evaluations, thesis 4.2.1).
+`method` picks what is evolved (thesis chapter 4):
+- ``gp``: tree controllers (GSynGP G1/GR/GH or standard GP; the default);
+- ``ei``: Evolutionary Infotaxis, a GA over Infotaxis's (Df, R, τ), fitness
+  F2 × 3 of Infotaxis searches (4.3);
+- ``idb``: the same GA, fitness = RMSE between the model's expected
+  detection map and the instance's time-averaged binary plume (4.3);
+- ``gpi``: GPInfotaxis, tree controllers with ``Infotaxis()`` in the
+  terminal set and fixed Infotaxis parameters (4.4).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import json
+from pathlib import Path
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from common.config._environment import _Model
 
-__all__ = ["ExperimentConfig"]
+__all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings",
+           "read_infotaxis_params"]
+
+INFOTAXIS_PARAMS_FORMAT = "plumeforge.infotaxis-params/1"
+Positive = Annotated[float, Field(gt=0)]
+
+
+def read_infotaxis_params(name_or_path: str) -> dict[str, Any]:
+    """A best-parameters file (JSON, docs/infotaxis.md): a path, or a bundled name.
+
+    Bundled names are files of configs/infotaxis (``ei_stable_corner``).
+    """
+    from common.config._loading import ConfigError, configs_dir
+
+    path = Path(name_or_path)
+    if not path.is_file() and not path.suffix:
+        path = configs_dir("infotaxis") / f"{name_or_path}.json"
+    if not path.is_file():
+        raise ConfigError(f"Infotaxis parameters file {name_or_path!r} not found (a path, or "
+                          "a name in configs/infotaxis)")
+    data = json.loads(path.read_text())
+    if not isinstance(data, dict) or data.get("format") != INFOTAXIS_PARAMS_FORMAT:
+        raise ConfigError(f"{path}: not an Infotaxis parameters file (need \"format\": "
+                          f"\"{INFOTAXIS_PARAMS_FORMAT}\")")
+    return data
+
+
+class InfotaxisSettings(_Model):
+    """Infotaxis's model for GPI (and the fixed parts of it for EI/IDB).
+
+    Give `df`, `r`, `tau` explicitly, or `params_file`: a best-parameters
+    file written by a finished EI run (``plumeforge evolve EI --local --save``)
+    or a bundled one (configs/infotaxis, thesis Table 4.15). The file is read
+    when the experiment is validated, so the validated config (and the JSON
+    sent to workers) carries the numbers. EI and IDB evolve df, r, tau.
+    `update_every_steps` defaults to 1 for EI/IDB (classic Infotaxis) and 4
+    (0.5 Hz, thesis 4.4) for GPI.
+    """
+
+    df: Positive | None = None  # m²/s
+    r: Positive | None = None  # particles/s
+    tau: Positive | None = None  # s
+    params_file: str | None = None
+    sensor_radius_m: Positive = 0.1
+    cell_m: Annotated[float, Field(gt=0, le=10)] = 1.0
+    update_every_steps: Annotated[int, Field(ge=1, le=100)] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _read_file(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("params_file") and data.get("df") is None:
+            found = read_infotaxis_params(str(data["params_file"]))
+            data = {**data, "df": found["df"], "r": found["r"], "tau": found["tau"]}
+        return data
+
+    @model_validator(mode="after")
+    def _all_or_none(self) -> InfotaxisSettings:
+        given = [v is not None for v in (self.df, self.r, self.tau)]
+        if any(given) and not all(given):
+            raise ValueError("give all of df, r, tau (or a params_file), not some")
+        return self
 
 
 class ExperimentConfig(_Model):
-    """A GP experiment (GSynGP G1/GR/GH or standard GP) on one scenario."""
+    """A GP, EI, IDB or GPI experiment on one scenario."""
 
     name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
+    method: Literal["gp", "ei", "idb", "gpi"] = "gp"
     algorithm: Literal["sgp", "g1", "gr", "gh"] = "g1"
     environment: Annotated[str, Field(min_length=1)] = "stable"
     start: Annotated[str, Field(min_length=1)] = "corner"
@@ -36,3 +107,19 @@ class ExperimentConfig(_Model):
     mutation_rate: Annotated[float, Field(ge=0, le=1)] = 0.3
     elite_size: Annotated[int, Field(ge=0, le=1000)] = 3
     init_max_depth: Annotated[int, Field(ge=2, le=17)] = 6
+    ga_mutation_rate: Annotated[float, Field(ge=0, le=1)] = 0.01  # per gene, EI/IDB
+    infotaxis: InfotaxisSettings = InfotaxisSettings()
+
+    @model_validator(mode="after")
+    def _gpi_has_parameters(self) -> ExperimentConfig:
+        if self.method == "gpi" and self.infotaxis.df is None:
+            raise ValueError("method gpi needs infotaxis.df, r, tau or infotaxis.params_file "
+                             "(e.g. params_file: ei_stable_corner)")
+        return self
+
+    @property
+    def update_every_steps(self) -> int:
+        """Steps per Infotaxis map update: as configured, else 4 for GPI and 1 otherwise."""
+        if self.infotaxis.update_every_steps is not None:
+            return self.infotaxis.update_every_steps
+        return 4 if self.method == "gpi" else 1

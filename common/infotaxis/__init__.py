@@ -5,6 +5,7 @@ See docs/infotaxis.md. The kernels take flat arrays (the model as
 kernel can run Infotaxis() nodes without allocating.
 """
 
+from common.infotaxis._idb import expected_detection_map, idb_rmse, mean_wind
 from common.infotaxis._map import (
     MOVES,
     T_G,
@@ -21,6 +22,7 @@ from common.infotaxis._model import (
     correlation_length,
     detection_rate,
     model_vector,
+    not_found_factor,
 )
 from common.infotaxis._robot import (
     InfotaxisBuffers,
@@ -48,12 +50,16 @@ __all__ = [
     "correlation_length",
     "detection_rate",
     "empty_buffers",
+    "expected_detection_map",
     "expected_entropy_terms",
     "grid_shape_cells",
+    "idb_rmse",
     "infotaxis_goal",
     "infotaxis_observe",
     "make_buffers",
+    "mean_wind",
     "model_vector",
+    "not_found_factor",
     "robot_cell",
     "synthetic_searches",
 ]

@@ -1,0 +1,31 @@
+"""Infotaxis commands: `plumeforge bench infotaxis`."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+
+from common.cli._app import bench_app
+
+
+@bench_app.command("infotaxis")
+def bench_infotaxis_command(
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+    repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
+    steps: Annotated[int, typer.Option("--steps", min=100)] = 20_000,
+    episodes: Annotated[int, typer.Option("--episodes", min=1)] = 30,
+    synthetic: Annotated[bool, typer.Option(
+        "--synthetic", help="add the synthetic-world sanity check (100 searches per model)")
+    ] = False,
+) -> None:
+    """µs per Infotaxis step on a 40×40 grid and × real time of 600 s Infotaxis episodes."""
+    from common.benchmarking import bench_infotaxis
+
+    result = bench_infotaxis(repeats=repeats, steps=steps, episodes=episodes,
+                             synthetic=synthetic)
+    for key, value in result.items():
+        typer.echo(f"{key:36s} {value}")
+    if as_json:
+        typer.echo(json.dumps(result))

@@ -1,0 +1,14 @@
+# Thesis 4.3 (Evolutionary Infotaxis): a GA over Infotaxis's Df, R, tau
+# (LHS init, arithmetic crossover 0.5, 1 % Gaussian mutation, Table 4.2
+# otherwise), fitness F2 x 3 Infotaxis searches, meandering environment, corner start.
+name: ei_meandering_corner
+description: "EI, meandering/corner, F2 x 3 evaluations, population 500, 100 generations (thesis 4.3)"
+method: ei
+environment: meandering
+start: corner
+fitness: F2
+evaluations: 3
+population: 500
+generations: 100
+seed: 0
+validation_instances: 30

@@ -1,0 +1,14 @@
+# Thesis 4.3 (Evolutionary Infotaxis): a GA over Infotaxis's Df, R, tau
+# (LHS init, arithmetic crossover 0.5, 1 % Gaussian mutation, Table 4.2
+# otherwise), fitness F2 x 3 Infotaxis searches, stable environment, border start.
+name: ei_stable_border
+description: "EI, stable/border, F2 x 3 evaluations, population 500, 100 generations (thesis 4.3)"
+method: ei
+environment: stable
+start: border
+fitness: F2
+evaluations: 3
+population: 500
+generations: 100
+seed: 0
+validation_instances: 30

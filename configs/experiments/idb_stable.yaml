@@ -1,0 +1,12 @@
+# Thesis 4.3 (InfotaxisDB): the EI GA with fitness = RMSE between the model's
+# expected detection map and the instance's time-averaged binary plume,
+# stable environment (IDB has no start region; validation uses corner starts).
+name: idb_stable
+description: "IDB, stable, RMSE to the mean binary plume, population 500, 100 generations (thesis 4.3)"
+method: idb
+environment: stable
+start: corner
+population: 500
+generations: 100
+seed: 0
+validation_instances: 30
