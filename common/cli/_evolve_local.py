@@ -14,10 +14,13 @@ __all__ = ["run_local"]
 
 
 def run_local(experiment: str, processes: int | None, as_json: bool, save: Path | None) -> None:
-    """Evolve, print the best controller rendered and simplified, validate it."""
-    from common.config import ConfigError, load_experiment
+    """Evolve, print the best individual (trees simplified), validate it.
+
+    `save` writes a controller file for GP/GPI runs and a best-parameters
+    JSON file (docs/infotaxis.md) for EI/IDB runs.
+    """
+    from common.config import INFOTAXIS_PARAMS_FORMAT, ConfigError, load_experiment
     from common.controllers import write_controller
-    from common.controllers._compile import compile_controller
     from common.controllers._evaluation import validate
     from common.evolution import (
         LocalEvaluator,
@@ -27,7 +30,8 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
         population_sha256,
         scenario_of,
     )
-    from common.gp import render, simplify
+    from common.evolution._runs import controller_of, is_ga, payload_of_genome
+    from common.gp import simplify
 
     try:
         exp = load_experiment(experiment)
@@ -50,19 +54,33 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
 
         result = evolve(exp, evaluator, tick)
     evolve_s = time.perf_counter() - t0
-    pset = result.engine.pset
-    genome = genome_of_payload(pset, result.best)
-    best = simplify(pset, genome)
-    typer.echo(f"best fitness {result.best_fitness:.6f} ({len(genome)} nodes, "
-               f"{len(best)} after removing introns), {evolve_s:.1f} s")
-    typer.echo(render(pset, best))
-    v = validate(compile_controller(pset, genome), scenario, exp.validation_instances)
+    engine = result.engine
+    pset = engine.pset
+    size = engine.size(result.best)
+    if is_ga(exp):
+        typer.echo(f"best fitness {result.best_fitness:.6f} ({exp.method}), {evolve_s:.1f} s")
+        typer.echo(engine.describe(result.best))
+    else:
+        best = simplify(pset, genome_of_payload(pset, result.best))
+        typer.echo(f"best fitness {result.best_fitness:.6f} ({size} nodes, "
+                   f"{len(best)} after removing introns), {evolve_s:.1f} s")
+        typer.echo(engine.describe(payload_of_genome(best)))
+    v = validate(controller_of(exp, result.best), scenario, exp.validation_instances)
     summary = v.summary()
     typer.echo(f"validation on {exp.validation_instances} instances of {exp.environment}/"
                f"{exp.start}: success {summary['success_rate']:.1%}, median duration "
                f"{summary['median_duration_s']} s")
     sha = payload_sha256(result.best)
-    if save is not None:
+    if save is not None and is_ga(exp):
+        df, r, tau = result.best["genes"]
+        save.write_text(json.dumps({
+            "format": INFOTAXIS_PARAMS_FORMAT, "method": exp.method,
+            "environment": exp.environment, "start": exp.start, "df": df, "r": r, "tau": tau,
+            "experiment": exp.name, "seed": exp.seed, "fitness": result.best_fitness,
+            "validation_success_rate": summary["success_rate"],
+            "source": f"evolved by plumeforge, sha256 {sha}"}, indent=2) + "\n")
+        typer.echo(f"wrote {save}")
+    elif save is not None:
         write_controller(save, pset, best, header=f"evolved by plumeforge: {exp.name}, "
                          f"seed {exp.seed}, fitness {result.best_fitness:.6f}, sha256 {sha}")
         typer.echo(f"wrote {save}")
@@ -71,7 +89,8 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
             "experiment": exp.name, "best_fitness": result.best_fitness,
             "validation_success_rate": summary["success_rate"],
             "validation_median_duration_s": summary["median_duration_s"],
-            "best_size": len(genome), "genome_sha256": sha,
+            "method": exp.method, "best": engine.describe(result.best),
+            "best_size": size, "genome_sha256": sha,
             "population_sha256": population_sha256(result.engine, result.state),
             "generations": exp.generations, "seconds": round(evolve_s, 2),
             "history": [s.to_dict() for s in result.history],

@@ -8,7 +8,12 @@ loop only ever call :class:`RunEngine` and :func:`evaluate_payload`:
 - `tell` takes the fitness values in ask order;
 - `dumps`/`loads` persist the whole state (generator included) as bytes.
 
-So a run gives the same numbers whoever evaluates it.
+So a run gives the same numbers whoever evaluates it. Every method of
+ExperimentConfig goes through the same facade: ``gp`` and ``gpi`` payloads
+are genomes ``{"sym": [...], "par": [[...]]}``; ``ei`` and ``idb`` payloads
+are GA vectors ``{"genes": [df, r, tau]}``. A GPI experiment's Infotaxis
+parameters travel inside the experiment JSON (a params_file is read when
+the config is validated).
 """
 
 from __future__ import annotations
@@ -21,13 +26,17 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig, load_environment
-from common.controllers._compile import compile_controller
+from common.controllers._compile import (
+    CompiledController,
+    compile_controller,
+    infotaxis_controller,
+)
 from common.controllers._evaluation import EvaluationOutcome, Scenario, evaluate
+from common.ga import GAConfig, GAEngine, GAState, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
     Genome,
     GPConfig,
     GPEngine,
-    GPState,
     PrimitiveSet,
     osl_primitives,
     render,
@@ -35,21 +44,50 @@ from common.gp import (
     state_to_bytes,
     validate,
 )
+from common.infotaxis import PlumeModel
+from common.infotaxis._idb import idb_rmse
+from common.sim import cached_instance
 
 __all__ = [
     "RunEngine",
+    "controller_of",
     "evaluate_payload",
+    "ga_config_of",
     "genome_of_payload",
+    "is_ga",
     "payload_of_genome",
     "payload_sha256",
+    "plume_model_of",
     "primitive_set_of",
     "scenario_of",
 ]
 
 
+def is_ga(exp: ExperimentConfig) -> bool:
+    """True for the GA methods (EI, IDB), whose payloads are {"genes": [df, r, tau]}."""
+    return exp.method in ("ei", "idb")
+
+
 def primitive_set_of(exp: ExperimentConfig) -> PrimitiveSet:
-    """The OSL primitive set an experiment evolves with."""
-    return osl_primitives(team=exp.primitives == "osl_team")
+    """The OSL primitive set an experiment evolves with (GPI adds Infotaxis())."""
+    return osl_primitives(team=exp.primitives == "osl_team", infotaxis=exp.method == "gpi")
+
+
+def ga_config_of(exp: ExperimentConfig) -> GAConfig:
+    """GA parameters of an EI/IDB experiment (thesis 4.3.1 and Table 4.2)."""
+    return GAConfig(population_size=exp.population, crossover_rate=exp.crossover_rate,
+                    mutation_rate=exp.ga_mutation_rate, elite_size=exp.elite_size)
+
+
+def plume_model_of(exp: ExperimentConfig, genes: list[float] | None = None) -> PlumeModel:
+    """Infotaxis's model: `genes` (df, r, tau) for EI/IDB, else the experiment's own."""
+    info = exp.infotaxis
+    df, r, tau = genes if genes is not None else (info.df, info.r, info.tau)
+    if df is None or r is None or tau is None:
+        raise ValueError(f"experiment {exp.name!r} has no Infotaxis parameters")
+    env = load_environment(exp.environment)
+    return PlumeModel(float(df), float(r), float(tau), info.sensor_radius_m, info.cell_m,
+                      exp.update_every_steps, success_radius_m=env.success_radius_m)
 
 
 def scenario_of(exp: ExperimentConfig) -> Scenario:
@@ -94,48 +132,96 @@ def _context(exp_json: str) -> tuple[ExperimentConfig, PrimitiveSet, Scenario]:
     return exp, primitive_set_of(exp), scenario_of(exp)
 
 
+def _genes(payload: dict[str, Any]) -> list[float]:
+    genes = [float(v) for v in payload["genes"]]
+    if len(genes) != 3 or not all(np.isfinite(genes)) or min(genes) <= 0:
+        raise ValueError(f"a GA payload needs 3 positive genes (df, r, tau), got {genes}")
+    return genes
+
+
 def evaluate_payload(exp_json: str, generation: int, index: int,
                      payload: dict[str, Any]) -> EvaluationOutcome:
-    """Fitness and per-evaluation metrics of individual `index` of `generation`."""
+    """Fitness and per-evaluation metrics of individual `index` of `generation`.
+
+    EI: F2 (the experiment's fitness) over its evaluations of an Infotaxis
+    robot; IDB: the RMSE of the model's detection map on the run's instance
+    (one metric row, {"rmse": ...}); GP/GPI: the tree's evaluations.
+    """
     exp, pset, scenario = _context(exp_json)
-    ctl = compile_controller(pset, genome_of_payload(pset, payload))
+    if exp.method == "idb":
+        instance = cached_instance(scenario.environment, exp.seed % scenario.instance_pool)
+        rmse = idb_rmse(plume_model_of(exp, _genes(payload)), instance)
+        return EvaluationOutcome(rmse, [{"fitness": rmse, "rmse": rmse}])
+    if exp.method == "ei":
+        ctl = infotaxis_controller(plume_model_of(exp, _genes(payload)))
+    else:
+        model = plume_model_of(exp) if exp.method == "gpi" else None
+        ctl = compile_controller(pset, genome_of_payload(pset, payload), model)
     return evaluate(ctl, scenario, exp.seed, generation, index)
 
 
+def controller_of(exp: ExperimentConfig, payload: dict[str, Any]) -> CompiledController:
+    """The compiled controller a payload stands for (an Infotaxis robot for EI/IDB)."""
+    if is_ga(exp):
+        return infotaxis_controller(plume_model_of(exp, _genes(payload)))
+    pset = primitive_set_of(exp)
+    model = plume_model_of(exp) if exp.method == "gpi" else None
+    return compile_controller(pset, genome_of_payload(pset, payload), model)
+
+
 class RunEngine:
-    """The engine of one experiment behind a payload/bytes interface."""
+    """The engine of one experiment (GP, GPI: GPEngine; EI, IDB: GAEngine) behind
+    a payload/bytes interface."""
 
     def __init__(self, exp: ExperimentConfig) -> None:
         self.exp = exp
         self.exp_json = exp.model_dump_json()
         self.pset = primitive_set_of(exp)
+        self.ga = GAEngine(ga_config_of(exp)) if is_ga(exp) else None
         self.engine = GPEngine(self.pset, gp_config_of(exp))
 
-    def init(self) -> GPState:
+    def init(self) -> Any:
+        if self.ga is not None:
+            return self.ga.init(self.exp.seed)
         return self.engine.init(self.exp.seed)
 
-    def ask(self, state: GPState) -> list[dict[str, Any]]:
+    def ask(self, state: Any) -> list[dict[str, Any]]:
+        if self.ga is not None:
+            return [{"genes": [float(v) for v in x]} for x in self.ga.ask(state)]
         return [payload_of_genome(g) for g in self.engine.ask(state)]
 
-    def tell(self, state: GPState, fitness: np.ndarray) -> GPState:
+    def tell(self, state: Any, fitness: np.ndarray) -> Any:
+        if self.ga is not None:
+            return self.ga.tell(state, fitness)
         return self.engine.tell(state, fitness)
 
-    def dumps(self, state: GPState) -> bytes:
+    def dumps(self, state: Any) -> bytes:
+        if self.ga is not None:
+            return ga_state_to_bytes(state)
         return state_to_bytes(self.pset, state)
 
-    def loads(self, data: bytes) -> GPState:
+    def loads(self, data: bytes) -> Any:
+        if self.ga is not None:
+            return ga_state_from_bytes(data)
         return state_from_bytes(self.pset, data)
 
-    def generation(self, state: GPState) -> int:
+    def generation(self, state: Any) -> int:
         return int(state.generation)
 
-    def population(self, state: GPState) -> tuple[list[dict[str, Any]], np.ndarray]:
+    def population(self, state: Any) -> tuple[list[dict[str, Any]], np.ndarray]:
         """The surviving population (after the last tell) and its fitness."""
+        if isinstance(state, GAState):
+            return ([{"genes": [float(v) for v in x]} for x in state.population],
+                    np.asarray(state.fitness))
         return [payload_of_genome(g) for g in state.population], np.asarray(state.fitness)
 
     def size(self, payload: dict[str, Any]) -> int:
-        return len(payload["sym"])
+        """Nodes of a tree; genes of a GA vector."""
+        return len(payload["genes"]) if "genes" in payload else len(payload["sym"])
 
     def describe(self, payload: dict[str, Any]) -> str:
-        """The individual as a person reads it (thesis pseudo-code)."""
+        """The individual as a person reads it (thesis pseudo-code, or the parameters)."""
+        if self.ga is not None:
+            df, r, tau = _genes(payload)
+            return f"Infotaxis(Df = {df:.4g} m^2/s, R = {r:.4g} /s, tau = {tau:.4g} s)"
         return render(self.pset, genome_of_payload(self.pset, payload))
