@@ -1,0 +1,32 @@
+"""The wire protocol between coordinator and workers: messages, keys, session configs."""
+
+from common.wire._keys import DEFAULT_ENDPOINT, Keys, client_config, router_config
+from common.wire._messages import (
+    MAX_MESSAGE_BYTES,
+    PROTOCOL,
+    Hello,
+    ItemResult,
+    JobItem,
+    JobMessage,
+    ResultMessage,
+    WireError,
+    decode,
+    encode,
+)
+
+__all__ = [
+    "DEFAULT_ENDPOINT",
+    "MAX_MESSAGE_BYTES",
+    "PROTOCOL",
+    "Hello",
+    "ItemResult",
+    "JobItem",
+    "JobMessage",
+    "Keys",
+    "ResultMessage",
+    "WireError",
+    "client_config",
+    "decode",
+    "encode",
+    "router_config",
+]

@@ -1,0 +1,108 @@
+"""Messages between the coordinator and the workers (JSON over Zenoh).
+
+Every incoming message is decoded with :func:`decode`, which enforces the
+size cap and the schema: a forged or malformed message raises
+:class:`WireError` and is dropped by the caller, never half-applied.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+__all__ = [
+    "MAX_MESSAGE_BYTES",
+    "PROTOCOL",
+    "Hello",
+    "ItemResult",
+    "JobItem",
+    "JobMessage",
+    "ResultMessage",
+    "WireError",
+    "decode",
+    "encode",
+]
+
+PROTOCOL = 1
+MAX_MESSAGE_BYTES = 16 * 1024 * 1024
+_ID = r"^[A-Za-z0-9_.:-]{1,128}$"
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class WireError(ValueError):
+    """A message that is too large, not JSON, or not of the expected schema."""
+
+
+class _Message(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
+
+
+class Hello(_Message):
+    """A worker asking for work (the payload of its long-poll)."""
+
+    protocol: int = PROTOCOL
+    worker_id: Annotated[str, Field(pattern=_ID)]
+    host: Annotated[str, Field(max_length=256)] = ""
+    pid: int = 0
+    processes: Annotated[int, Field(ge=1, le=4096)] = 1
+
+
+class JobItem(_Message):
+    index: Annotated[int, Field(ge=0)]
+    payload: dict[str, Any]
+
+
+class JobMessage(_Message):
+    """Evaluate these individuals of one generation of one run."""
+
+    protocol: int = PROTOCOL
+    job_id: Annotated[str, Field(pattern=_ID)]
+    attempt: Annotated[int, Field(ge=1)]
+    run_id: Annotated[str, Field(pattern=_ID)]
+    generation: Annotated[int, Field(ge=0)]
+    experiment: str  # ExperimentConfig JSON
+    items: list[JobItem]
+    noop: bool = False  # dispatch benchmarks: return fitness 0 without evaluating
+
+
+class ItemResult(_Message):
+    index: Annotated[int, Field(ge=0)]
+    fitness: float
+    metrics: list[dict[str, float]] = []
+
+
+class ResultMessage(_Message):
+    """A worker's answer for one attempt of one job (or its release unstarted)."""
+
+    protocol: int = PROTOCOL
+    job_id: Annotated[str, Field(pattern=_ID)]
+    attempt: Annotated[int, Field(ge=1)]
+    worker_id: Annotated[str, Field(pattern=_ID)]
+    results: list[ItemResult] = []
+    seconds: Annotated[float, Field(ge=0)] = 0.0
+    released: bool = False  # the worker gives the job back without evaluating it
+    error: str | None = None
+
+
+def encode(message: BaseModel) -> bytes:
+    """UTF-8 JSON of a message."""
+    return message.model_dump_json().encode()
+
+
+def decode(model: type[M], data: bytes | None) -> M:
+    """Parse bytes into `model`, or raise WireError saying why."""
+    if data is None:
+        raise WireError("empty message")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise WireError(f"message of {len(data)} bytes exceeds {MAX_MESSAGE_BYTES}")
+    try:
+        message = model.model_validate_json(data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(message)"
+        raise WireError(f"invalid {model.__name__}: {where}: {first['msg']}") from None
+    if getattr(message, "protocol", PROTOCOL) != PROTOCOL:
+        raise WireError(f"protocol {getattr(message, 'protocol', None)} != {PROTOCOL}")
+    return message

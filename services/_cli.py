@@ -1,0 +1,119 @@
+"""`plumeforge up` and `plumeforge router`, registered via the plumeforge.commands entry point."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import threading
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+__all__ = ["register"]
+
+
+def run_summary(store: Any, run_id: str) -> dict[str, Any]:
+    """A run's outcome as JSON: per-generation best fitness and the population hash."""
+    from common.config import ExperimentConfig
+    from common.evolution import RunEngine, population_sha256
+
+    run = store.get_run(run_id)
+    engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
+    gens = store.list_generations(run_id)
+    out: dict[str, Any] = {"run_id": run_id, "experiment": run.name, "status": run.status,
+                           "generations": len(gens),
+                           "best_fitness": [g.best_fitness for g in gens]}
+    if run.engine_state is not None:
+        out["population_sha256"] = population_sha256(engine, engine.loads(run.engine_state))
+    validations = store.list_validations(run_id)
+    if validations:
+        out["validation_success_rate"] = validations[-1].summary.get("success_rate")
+    return out
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def up(
+        workers: Annotated[int, typer.Option("--workers", min=0, max=1024,
+                                             help="local worker processes (default: cores)")]
+        = os.cpu_count() or 1,
+        db: Annotated[str, typer.Option("--db", help="SQLite file or SQLAlchemy URL")]
+        = "plumeforge.db",
+        zenoh_endpoint: Annotated[str, typer.Option("--zenoh", help="embedded router listens here")]
+        = "tcp/127.0.0.1:7447",
+        router: Annotated[str | None, typer.Option("--router",
+                                                   help="use this router instead of embedding")]
+        = None,
+        submit: Annotated[list[str] | None, typer.Option("--submit",
+                                                         help="experiment to start (repeatable)")]
+        = None,
+        exit_when_done: Annotated[bool, typer.Option("--exit-when-done",
+                                                     help="stop when no run is left")] = False,
+        as_json: Annotated[bool, typer.Option("--json", help="print each run's summary")]
+        = False,
+        prefix: Annotated[str, typer.Option("--prefix")] = "plumeforge",
+        log_level: Annotated[str, typer.Option("--log-level")] = "WARNING",
+    ) -> None:
+        """Coordinator + in-process Zenoh router + local workers, on a SQLite file."""
+        from common.config import ConfigError, load_experiment
+        from services.coordinator import Coordinator
+        from services.store import open_store
+        from workers import start_worker_processes
+
+        logging.basicConfig(level=log_level,
+                            format="%(asctime)s %(name)s %(levelname)s %(message)s")
+        try:
+            experiments = [load_experiment(s) for s in submit or []]
+        except ConfigError as err:
+            raise typer.BadParameter(str(err), param_hint="--submit") from None
+        store = open_store(db)
+        coordinator = Coordinator(store, listen=None if router else zenoh_endpoint,
+                                  connect=router, prefix=prefix)
+        run_ids = coordinator.start()
+        run_ids += [coordinator.submit(exp) for exp in experiments]
+        endpoint = router or zenoh_endpoint
+        procs = start_worker_processes(endpoint, workers, prefix, log_level) if workers else []
+        typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
+                   f"runs: {', '.join(run_ids) or 'none'}", err=True)
+        done = threading.Event()
+        signal.signal(signal.SIGTERM, lambda *a: done.set())
+        signal.signal(signal.SIGINT, lambda *a: done.set())
+        try:
+            while not done.wait(0.5):
+                if exit_when_done and all(coordinator.run(r).status not in ("queued", "running")
+                                          for r in run_ids):
+                    break
+        finally:
+            for p in procs:
+                if p.is_alive() and p.pid is not None:
+                    os.kill(p.pid, signal.SIGTERM)
+            for p in procs:
+                p.join(timeout=30)
+            if as_json:
+                for run_id in run_ids:
+                    typer.echo(json.dumps(run_summary(store, run_id)))
+            coordinator.close()
+
+    @app.command("router")
+    def router_command(
+        listen: Annotated[str, typer.Option("--listen", help="endpoint to listen on")]
+        = "tcp/127.0.0.1:7447",
+        config: Annotated[Path | None, typer.Option("--config",
+                                                    help="Zenoh JSON5 config file")] = None,
+    ) -> None:
+        """A standalone Zenoh router (no zenohd needed), for multi-machine setups."""
+        import zenoh
+
+        from common.wire import router_config
+
+        text = config.read_text() if config else router_config(listen)
+        session = zenoh.open(zenoh.Config.from_json5(text))
+        typer.echo(f"router listening on {listen}", err=True)
+        stop = threading.Event()
+        signal.signal(signal.SIGTERM, lambda *a: stop.set())
+        signal.signal(signal.SIGINT, lambda *a: stop.set())
+        stop.wait()
+        session.close()

@@ -1,0 +1,202 @@
+"""The coordinator: owns runs, the store (its only writer) and the job transport."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import queue
+import threading
+import time
+import uuid
+from typing import Any
+
+from common.config import ExperimentConfig
+from common.wire import Hello, Keys
+from services.coordinator._dispatcher import Dispatcher
+from services.coordinator._runloop import JobSizing, RunLoop
+from services.coordinator._transport import CoordinatorTransport
+from services.store import RunRecord, Store, StoreError, WorkerRecord
+
+__all__ = ["Coordinator", "CoordinatorError"]
+
+log = logging.getLogger("plumeforge.coordinator")
+
+
+class CoordinatorError(ValueError):
+    """A request the coordinator refuses (unknown run, wrong state)."""
+
+
+class Coordinator:
+    """Runs many runs at once over one dispatcher; resumes unfinished runs on start."""
+
+    def __init__(self, store: Store, listen: str | None = "tcp/127.0.0.1:7447",
+                 connect: str | None = None, prefix: str = "plumeforge",
+                 lease_s: float = 120.0, hold_s: float = 5.0) -> None:
+        self.store = store
+        self.keys = Keys(prefix)
+        self.lease_s = lease_s
+        self._lock = threading.RLock()
+        self._loops: dict[str, RunLoop] = {}
+        self._workers: dict[str, dict[str, Any]] = {}
+        self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
+        self.dispatcher = Dispatcher(on_event=self._event)
+        self.sizing = JobSizing(self.worker_processes)
+        self.transport = CoordinatorTransport(self.dispatcher, self.keys, listen, connect,
+                                              hold_s, on_hello=self._hello,
+                                              on_worker_left=self._left)
+        self._evaluations = 0
+
+    # -- lifecycle --------------------------------------------------------------------
+    def start(self) -> list[str]:
+        """Resume every run left queued or running by a previous coordinator."""
+        resumed = []
+        for run in self.store.list_runs():
+            if run.status in ("queued", "running"):
+                self._launch(run.run_id, ExperimentConfig.model_validate(run.experiment))
+                resumed.append(run.run_id)
+        if resumed:
+            log.info("resumed %d run(s): %s", len(resumed), ", ".join(resumed))
+        return resumed
+
+    def close(self) -> None:
+        with self._lock:
+            loops = list(self._loops.values())
+        for loop in loops:
+            loop.stop_event.set()  # not a pause: the run stays "running" and resumes later
+        for loop in loops:
+            loop.join(timeout=10)
+        self.transport.close()
+        self.store.close()
+
+    # -- runs -----------------------------------------------------------------------
+    def submit(self, exp: ExperimentConfig, name: str | None = None,
+               noop: bool = False) -> str:
+        """Create a run for `exp` and start it; returns its id."""
+        run_id = uuid.uuid4().hex[:12]
+        now = time.time()
+        self.store.create_run(RunRecord(run_id, name or exp.name, exp.model_dump(mode="json"),
+                                        exp.seed, "queued", now, now))
+        self._launch(run_id, exp, noop)
+        return run_id
+
+    def _launch(self, run_id: str, exp: ExperimentConfig, noop: bool = False) -> None:
+        loop = RunLoop(run_id, exp, self.store, self.dispatcher, self.sizing, self.lease_s,
+                       noop=noop, on_event=self._event)
+        with self._lock:
+            self._loops[run_id] = loop
+        loop.start()
+
+    def _loop(self, run_id: str) -> RunLoop | None:
+        with self._lock:
+            return self._loops.get(run_id)
+
+    def run(self, run_id: str) -> RunRecord:
+        try:
+            return self.store.get_run(run_id)
+        except StoreError:
+            raise CoordinatorError(f"unknown run {run_id!r}") from None
+
+    def pause(self, run_id: str) -> None:
+        """Stop after the generation in progress; resume() continues from there."""
+        if self.run(run_id).status not in ("queued", "running"):
+            raise CoordinatorError(f"run {run_id} is {self.run(run_id).status}, not running")
+        loop = self._loop(run_id)
+        if loop is not None:
+            loop.stop("paused")
+            loop.join()
+        else:
+            self.store.set_run_status(run_id, "paused")
+
+    def resume(self, run_id: str) -> None:
+        run = self.run(run_id)
+        if run.status != "paused":
+            raise CoordinatorError(f"run {run_id} is {run.status}, not paused")
+        self.store.set_run_status(run_id, "queued")
+        self._launch(run_id, ExperimentConfig.model_validate(run.experiment))
+
+    def cancel(self, run_id: str) -> None:
+        run = self.run(run_id)
+        if run.status in ("finished", "cancelled", "failed"):
+            raise CoordinatorError(f"run {run_id} is already {run.status}")
+        loop = self._loop(run_id)
+        if loop is not None and loop.is_alive():
+            loop.stop("cancelled")
+            loop.join()
+        else:
+            self.store.set_run_status(run_id, "cancelled")
+
+    def wait(self, run_id: str, timeout: float | None = None) -> RunRecord:
+        """Block until the run is no longer queued/running (or timeout)."""
+        end = None if timeout is None else time.time() + timeout
+        while True:
+            run = self.run(run_id)
+            if run.status not in ("queued", "running"):
+                return run
+            if end is not None and time.time() > end:
+                return run
+            time.sleep(0.2)
+
+    # -- workers ----------------------------------------------------------------------
+    def _hello(self, hello: Hello) -> None:
+        with self._lock:
+            known = self._workers.get(hello.worker_id)
+            if known is None or known.get("left_at") is not None:
+                self._workers[hello.worker_id] = {"host": hello.host, "pid": hello.pid,
+                                                  "processes": hello.processes,
+                                                  "joined_at": time.time(), "left_at": None,
+                                                  "evaluations": 0}
+                self._persist_worker(hello.worker_id)
+                self._event("worker_joined", {"worker_id": hello.worker_id,
+                                              "host": hello.host})
+
+    def _left(self, worker_id: str) -> None:
+        with self._lock:
+            w = self._workers.get(worker_id)
+            if w is None:
+                return
+            w["left_at"] = time.time()
+            self._persist_worker(worker_id)
+        self._event("worker_left", {"worker_id": worker_id})
+
+    def _persist_worker(self, worker_id: str) -> None:
+        w = self._workers[worker_id]
+        alive = (w["left_at"] or time.time()) - w["joined_at"]
+        self.store.upsert_worker(WorkerRecord(worker_id, w["host"], w["processes"],
+                                              w["joined_at"], w["left_at"], w["evaluations"],
+                                              w["evaluations"] / max(alive, 1e-9)))
+
+    def worker_processes(self) -> int:
+        """Live worker processes (each process polls with its own id)."""
+        with self._lock:
+            return sum(1 for w in self._workers.values() if w["left_at"] is None)
+
+    # -- events (for the API's stream) ----------------------------------------------
+    def _event(self, kind: str, data: dict[str, Any]) -> None:
+        if kind == "job_done":
+            self.count_evaluations(data["worker_id"], data["evaluations"])
+        for q in list(self._subscribers):
+            with contextlib.suppress(queue.Full):
+                q.put_nowait((kind, data))
+
+    def subscribe(self, maxsize: int = 1000) -> queue.Queue[tuple[str, dict[str, Any]]]:
+        q: queue.Queue[tuple[str, dict[str, Any]]] = queue.Queue(maxsize)
+        self._subscribers.append(q)
+        return q
+
+    def unsubscribe(self, q: queue.Queue[tuple[str, dict[str, Any]]]) -> None:
+        if q in self._subscribers:
+            self._subscribers.remove(q)
+
+    def count_evaluations(self, worker_id: str, n: int) -> None:
+        with self._lock:
+            w = self._workers.get(worker_id)
+            if w is not None:
+                w["evaluations"] += n
+
+    def snapshot(self) -> dict[str, Any]:
+        with self._lock:
+            workers = {k: dict(v) for k, v in self._workers.items()}
+        return {"dispatcher": self.dispatcher.snapshot(), "workers": workers,
+                "bad_messages": self.transport.bad_messages}
+
+

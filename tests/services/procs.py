@@ -1,0 +1,107 @@
+"""Real processes for service tests: `plumeforge up`, workers, a standalone router.
+
+Every process is started with a bounded lifetime and killed in teardown.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PLUMEFORGE = [sys.executable, "-m", "common.cli"]
+
+TINY = {"name": "tiny", "algorithm": "g1", "environment": "stable", "start": "corner",
+        "fitness": "F2", "evaluations": 2, "population": 60, "generations": 4, "seed": 3,
+        "validation_instances": 4}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def write_experiment(tmp: Path, **overrides: Any) -> Path:
+    path = tmp / f"{overrides.get('name', 'tiny')}.yaml"
+    path.write_text(yaml.safe_dump({**TINY, **overrides}))
+    return path
+
+
+def spawn(*args: str, log: Path) -> subprocess.Popen[bytes]:
+    """Start `plumeforge args...` with stdout to log.out and stderr to log.err."""
+    out = open(log.with_suffix(".out"), "wb")  # noqa: SIM115 - closed with the process
+    err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
+    return subprocess.Popen([*PLUMEFORGE, *args], stdout=out, stderr=err,
+                            start_new_session=True)
+
+
+def stop(proc: subprocess.Popen[bytes], sig: int = signal.SIGTERM, timeout: float = 30) -> int:
+    if proc.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    return int(proc.returncode)
+
+
+def wait_for(predicate: Any, timeout: float, what: str) -> None:
+    end = time.time() + timeout
+    while time.time() < end:
+        if predicate():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def committed_generations(db: Path) -> int:
+    """Generations committed so far (read-only; WAL lets us read while the coordinator writes)."""
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+            row = con.execute("SELECT COUNT(*) FROM generations").fetchone()
+            return int(row[0])
+    except sqlite3.Error:
+        return 0
+
+
+def individuals_per_generation(db: Path) -> dict[int, tuple[int, int]]:
+    """generation → (rows, distinct indices) in the individuals table."""
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+        rows = con.execute("SELECT generation, COUNT(*), COUNT(DISTINCT \"index\") "
+                           "FROM individuals GROUP BY generation").fetchall()
+    return {int(g): (int(n), int(d)) for g, n, d in rows}
+
+
+def max_job_attempt(db: Path) -> int:
+    """The highest attempt number any job reached (≥ 2: something was re-queued)."""
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+        return int(con.execute("SELECT MAX(attempt) FROM jobs").fetchone()[0] or 0)
+
+
+def last_json(path: Path) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.startswith("{")]
+
+
+def local_reference(exp: Path) -> dict[str, Any]:
+    """The in-process result of an experiment (`plumeforge evolve --local --json`)."""
+    proc = subprocess.run([*PLUMEFORGE, "evolve", str(exp), "--local", "--json",
+                           "--processes", "1"], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    return {"best_fitness": [h["best_fitness"] for h in result["history"]],
+            "population_sha256": result["population_sha256"]}

@@ -1,0 +1,113 @@
+"""Faults with real processes: a worker killed, the coordinator killed, the router restarted.
+
+Each run must end with exactly the numbers of an uninterrupted in-process run,
+every individual stored once.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.services.procs import (
+    committed_generations,
+    free_port,
+    individuals_per_generation,
+    last_json,
+    local_reference,
+    max_job_attempt,
+    spawn,
+    stop,
+    wait_for,
+    write_experiment,
+)
+
+pytestmark = pytest.mark.slow
+
+SLOW = {"name": "slowish", "population": 240, "generations": 6, "evaluations": 8}
+
+
+def _check(tmp: Path, db: Path, out: Path, reference: dict) -> None:
+    (summary,) = last_json(out)
+    assert summary["status"] == "finished"
+    assert summary["best_fitness"] == reference["best_fitness"]
+    assert summary["population_sha256"] == reference["population_sha256"]
+    per_gen = individuals_per_generation(db)
+    assert sorted(per_gen) == list(range(SLOW["generations"]))
+    first = per_gen[0][0]
+    for _generation, (rows, distinct) in per_gen.items():
+        assert rows == distinct  # no individual counted twice
+    assert first == SLOW["population"]
+
+
+def test_worker_killed_mid_generation(tmp_path: Path) -> None:
+    exp = write_experiment(tmp_path, **SLOW)
+    reference = local_reference(exp)
+    db, port = tmp_path / "run.db", free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    up = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint, "--submit",
+               str(exp), "--exit-when-done", "--json", log=tmp_path / "up")
+    workers = [spawn("worker", "--connect", endpoint, "--processes", "1",
+                     log=tmp_path / "worker0")]
+    try:
+        wait_for(lambda: committed_generations(db) >= 1, 600, "generation 0")
+        # a second worker joins; the first, alone until now, is busy with generation 1
+        workers.append(spawn("worker", "--connect", endpoint, "--processes", "1",
+                             log=tmp_path / "worker1"))
+        time.sleep(0.2)
+        stop(workers[0], signal.SIGKILL)  # kill -9 in the middle of a generation
+        assert committed_generations(db) < SLOW["generations"]
+        assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
+    finally:
+        for p in [up, *workers]:
+            stop(p)
+    _check(tmp_path, db, tmp_path / "up.out", reference)
+    assert max_job_attempt(db) >= 2  # the dead worker's jobs were handed out again
+
+
+def test_coordinator_killed_and_restarted(tmp_path: Path) -> None:
+    exp = write_experiment(tmp_path, **SLOW)
+    reference = local_reference(exp)
+    db, port = tmp_path / "run.db", free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    worker = spawn("worker", "--connect", endpoint, "--processes", "1", log=tmp_path / "worker")
+    first = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint, "--submit",
+                  str(exp), "--exit-when-done", "--json", log=tmp_path / "up1")
+    try:
+        wait_for(lambda: committed_generations(db) >= 2, 600, "two generations")
+        stop(first, signal.SIGKILL)
+        assert committed_generations(db) < SLOW["generations"]
+        second = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint,
+                       "--exit-when-done", "--json", log=tmp_path / "up2")
+        try:
+            assert second.wait(600) == 0, (tmp_path / "up2.err").read_text()[-3000:]
+        finally:
+            stop(second)
+    finally:
+        stop(first)
+        stop(worker)
+    _check(tmp_path, db, tmp_path / "up2.out", reference)
+
+
+def test_router_restart_does_not_lose_the_run(tmp_path: Path) -> None:
+    exp = write_experiment(tmp_path, **SLOW)
+    reference = local_reference(exp)
+    db, port = tmp_path / "run.db", free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    router = spawn("router", "--listen", endpoint, log=tmp_path / "router1")
+    up = spawn("up", "--workers", "0", "--router", endpoint, "--db", str(db), "--submit",
+               str(exp), "--exit-when-done", "--json", log=tmp_path / "up")
+    worker = spawn("worker", "--connect", endpoint, "--processes", "1", log=tmp_path / "worker")
+    try:
+        wait_for(lambda: committed_generations(db) >= 1, 600, "generation 0")
+        stop(router, signal.SIGKILL)
+        assert committed_generations(db) < SLOW["generations"]
+        router = spawn("router", "--listen", endpoint, log=tmp_path / "router2")
+        assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
+    finally:
+        for p in (up, worker, router):
+            stop(p)
+    _check(tmp_path, db, tmp_path / "up.out", reference)

@@ -1,0 +1,50 @@
+"""Wire messages: round trips, and every malformed input is a WireError."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from common.wire import (
+    MAX_MESSAGE_BYTES,
+    Hello,
+    ItemResult,
+    JobItem,
+    JobMessage,
+    ResultMessage,
+    WireError,
+    decode,
+    encode,
+)
+
+
+def test_round_trips_keep_infinity_and_payloads() -> None:
+    job = JobMessage(job_id="r1.0.0.ab", attempt=2, run_id="r1", generation=3,
+                     experiment="{}", items=[JobItem(index=4, payload={"sym": [1, 2],
+                                                                      "par": [[None, 0.5]]})])
+    assert decode(JobMessage, encode(job)) == job
+    res = ResultMessage(job_id="r1.0.0.ab", attempt=2, worker_id="w-1",
+                        results=[ItemResult(index=4, fitness=math.inf,
+                                            metrics=[{"success": 1.0}])])
+    back = decode(ResultMessage, encode(res))
+    assert back.results[0].fitness == math.inf and back == res
+
+
+@pytest.mark.parametrize("data", [
+    b"\x00\xff garbage", b"", b"[]", b'{"job_id": "x"}',
+    b'{"job_id":"a b","attempt":1,"worker_id":"w"}',  # id with a space
+    b'{"job_id":"a","attempt":0,"worker_id":"w"}',  # attempt < 1
+    b'{"job_id":"a","attempt":1,"worker_id":"w","extra":1}',  # unknown field
+    b'{"protocol":99,"job_id":"a","attempt":1,"worker_id":"w"}',
+])
+def test_malformed_results_are_wire_errors(data: bytes) -> None:
+    with pytest.raises(WireError):
+        decode(ResultMessage, data)
+
+
+def test_oversized_messages_are_refused_before_parsing() -> None:
+    with pytest.raises(WireError, match="exceeds"):
+        decode(Hello, b" " * (MAX_MESSAGE_BYTES + 1))
+    with pytest.raises(WireError, match="empty"):
+        decode(Hello, None)

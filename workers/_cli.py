@@ -1,0 +1,28 @@
+"""`plumeforge worker`: registered on the CLI through the plumeforge.commands entry point."""
+
+from __future__ import annotations
+
+import os
+from typing import Annotated
+
+import typer
+
+__all__ = ["register"]
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def worker(
+        connect: Annotated[str, typer.Option("--connect", help="router endpoint, tcp/HOST:PORT")]
+        = "tcp/127.0.0.1:7447",
+        processes: Annotated[int, typer.Option("--processes", min=1, max=1024,
+                                               help="worker processes (default: cores)")]
+        = os.cpu_count() or 1,
+        prefix: Annotated[str, typer.Option("--prefix", help="key prefix of the deployment")]
+        = "plumeforge",
+        log_level: Annotated[str, typer.Option("--log-level")] = "INFO",
+    ) -> None:
+        """Evaluate jobs for a coordinator; join and leave at any time (SIGTERM exits cleanly)."""
+        from workers import run_workers
+
+        raise typer.Exit(run_workers(connect, processes, prefix, log_level))

@@ -1,0 +1,47 @@
+"""`plumeforge worker`: N worker processes started with spawn, each its own session."""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import signal
+import time
+from typing import Any
+
+from workers._worker import worker_main
+
+__all__ = ["run_workers", "start_worker_processes"]
+
+log = logging.getLogger("plumeforge.worker")
+
+
+def start_worker_processes(connect: str, processes: int, prefix: str = "plumeforge",
+                           log_level: str = "INFO") -> list[multiprocessing.process.BaseProcess]:
+    """Start `processes` spawned worker processes (spawn: never fork a Zenoh session)."""
+    ctx = multiprocessing.get_context("spawn")
+    procs: list[multiprocessing.process.BaseProcess] = [
+        ctx.Process(target=worker_main, args=(connect, prefix, processes),
+                    kwargs={"log_level": log_level}, name=f"worker-{k}", daemon=False)
+        for k in range(processes)]
+    for p in procs:
+        p.start()
+    return procs
+
+
+def run_workers(connect: str, processes: int, prefix: str = "plumeforge",
+                log_level: str = "INFO") -> int:
+    """Run the processes until they exit; SIGTERM/SIGINT are passed on to them."""
+    procs = start_worker_processes(connect, processes, prefix, log_level)
+
+    def stop(signum: int, frame: Any) -> None:
+        for p in procs:
+            if p.is_alive() and p.pid is not None:
+                import os
+
+                os.kill(p.pid, signal.SIGTERM)
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    while any(p.is_alive() for p in procs):
+        time.sleep(0.2)
+    return max((p.exitcode or 0) for p in procs)

@@ -1,0 +1,198 @@
+"""One worker process: pull jobs over Zenoh, evaluate them, hand back results.
+
+The process opens its own client session (never shared across a fork),
+declares its liveliness token, warms the numba kernels, then runs three
+threads: a fetcher that long-polls `jobs/next` to keep up to `prefetch` jobs
+waiting locally, the main thread evaluating them one after the other, and a
+sender delivering results to `jobs/result` (retrying while the router is
+away). Environment instances are generated locally from (config, seed) and
+kept in an LRU cache: plumes never cross the network.
+
+SIGTERM / SIGINT: stop fetching, finish the job being evaluated, give the
+prefetched ones back (`released`), send everything, exit 0.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import signal
+import socket
+import threading
+import time
+import uuid
+from typing import Any
+
+import zenoh
+
+from common.evolution import evaluate_payload
+from common.wire import (
+    Hello,
+    ItemResult,
+    JobMessage,
+    Keys,
+    ResultMessage,
+    WireError,
+    client_config,
+    decode,
+    encode,
+)
+
+__all__ = ["Worker", "worker_main"]
+
+log = logging.getLogger("plumeforge.worker")
+
+
+class Worker:
+    """The loop of one worker process."""
+
+    def __init__(self, connect: str, prefix: str = "plumeforge", worker_id: str | None = None,
+                 prefetch: int = 2, poll_timeout_s: float = 12.0, processes: int = 1) -> None:
+        self.keys = Keys(prefix)
+        self.worker_id = worker_id or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:4]}"
+        self.hello = encode(Hello(worker_id=self.worker_id, host=socket.gethostname(),
+                                  pid=os.getpid(), processes=processes))
+        self.connect = connect
+        self.prefetch = prefetch
+        self.poll_timeout_s = poll_timeout_s
+        self.jobs: queue.Queue[JobMessage] = queue.Queue()
+        self.outbox: queue.Queue[ResultMessage | None] = queue.Queue()
+        self.stopping = threading.Event()
+        self.evaluations = 0
+        self.session = self._open()
+        self.token = self.session.liveliness().declare_token(self.keys.worker(self.worker_id))
+
+    def _open(self) -> zenoh.Session:
+        delay = 0.2
+        while True:
+            try:
+                return zenoh.open(zenoh.Config.from_json5(client_config(self.connect)))
+            except zenoh.ZError as err:  # no router yet: back off and retry
+                if self.stopping.is_set():
+                    raise
+                log.warning("cannot reach %s (%s); retrying in %.1f s", self.connect, err, delay)
+                time.sleep(delay)
+                delay = min(2 * delay, 4.0)
+
+    # -- fetching -------------------------------------------------------------------
+    def _fetch_loop(self) -> None:
+        while not self.stopping.is_set():
+            if self.jobs.qsize() >= self.prefetch:
+                time.sleep(0.005)
+                continue
+            job = self._poll()
+            if job is not None:
+                if self.stopping.is_set():
+                    self._release(job)
+                else:
+                    self.jobs.put(job)
+
+    def _poll(self) -> JobMessage | None:
+        try:
+            replies = self.session.get(self.keys.next_job, payload=self.hello,
+                                       timeout=self.poll_timeout_s)
+            for reply in replies:
+                if reply.ok is None:
+                    continue
+                data = reply.ok.payload.to_bytes()
+                if data:
+                    return decode(JobMessage, data)
+        except WireError as err:
+            log.error("dropped a malformed job: %s", err)
+        except Exception as err:  # router away: the session reconnects by itself
+            log.warning("poll failed: %s", err)
+            time.sleep(0.5)
+        return None
+
+    # -- sending ----------------------------------------------------------------------
+    def _send_loop(self) -> None:
+        while True:
+            message = self.outbox.get()
+            if message is None:
+                return
+            data = encode(message)
+            for attempt in range(600):  # ~5 minutes of retries while the router is away
+                try:
+                    replies = list(self.session.get(self.keys.result, payload=data,
+                                                    timeout=10.0))
+                    if any(r.ok is not None for r in replies):
+                        break
+                except Exception as err:
+                    log.warning("result send failed (%s), retry %d", err, attempt)
+                time.sleep(0.5)
+
+    def _release(self, job: JobMessage) -> None:
+        self.outbox.put(ResultMessage(job_id=job.job_id, attempt=job.attempt,
+                                      worker_id=self.worker_id, released=True))
+
+    # -- evaluating -------------------------------------------------------------------
+    def evaluate(self, job: JobMessage) -> ResultMessage:
+        t0 = time.perf_counter()
+        results = []
+        try:
+            for item in job.items:
+                if job.noop:
+                    results.append(ItemResult(index=item.index, fitness=0.0))
+                    continue
+                outcome = evaluate_payload(job.experiment, job.generation, item.index,
+                                           item.payload)
+                results.append(ItemResult(index=item.index, fitness=outcome.fitness,
+                                          metrics=outcome.metrics))
+        except Exception as exc:  # a bad job: give it back with the reason
+            log.exception("job %s failed", job.job_id)
+            return ResultMessage(job_id=job.job_id, attempt=job.attempt,
+                                 worker_id=self.worker_id, error=f"{type(exc).__name__}: {exc}")
+        self.evaluations += len(results)
+        return ResultMessage(job_id=job.job_id, attempt=job.attempt, worker_id=self.worker_id,
+                             results=results, seconds=time.perf_counter() - t0)
+
+    def run(self) -> None:
+        fetcher = threading.Thread(target=self._fetch_loop, name="fetch", daemon=True)
+        sender = threading.Thread(target=self._send_loop, name="send", daemon=True)
+        fetcher.start()
+        sender.start()
+        log.info("worker %s connected to %s", self.worker_id, self.connect)
+        while not self.stopping.is_set():
+            try:
+                job = self.jobs.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            self.outbox.put(self.evaluate(job))
+        fetcher.join(timeout=self.poll_timeout_s + 1)
+        while True:  # give back what was fetched but not started
+            try:
+                self._release(self.jobs.get_nowait())
+            except queue.Empty:
+                break
+        self.outbox.put(None)
+        sender.join(timeout=30)
+        self.token.undeclare()
+        self.session.close()
+        log.info("worker %s stopped after %d evaluations", self.worker_id, self.evaluations)
+
+
+def warm_up() -> None:
+    """Compile or load every kernel a job needs, before taking work."""
+    from common.config import load_experiment
+    from common.evolution import RunEngine
+
+    exp = load_experiment("quick").model_copy(update={"population": 10})
+    engine = RunEngine(exp)
+    evaluate_payload(exp.model_dump_json(), 0, 0, engine.ask(engine.init())[0])
+
+
+def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
+                warm: bool = True, log_level: str = "INFO") -> None:
+    """Entry point of one worker process (spawned by `plumeforge worker`)."""
+    logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    if warm:
+        warm_up()
+    worker = Worker(connect, prefix, processes=processes)
+
+    def stop(signum: int, frame: Any) -> None:
+        worker.stopping.set()
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    worker.run()
