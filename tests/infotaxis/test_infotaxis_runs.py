@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -18,7 +19,7 @@ EXPERIMENTS = [f"{m}_{e}_{s}" for m in ("ei", "gpi") for e in ("stable", "meande
     [f"idb_{e}" for e in ("stable", "meandering", "intermittent")]
 
 
-@pytest.mark.parametrize("name", EXPERIMENTS + ["ei_short", "idb_short", "gpi_short", "quick"])
+@pytest.mark.parametrize("name", [*EXPERIMENTS, "ei_short", "idb_short", "gpi_short", "quick"])
 def test_bundled_experiments_load(name: str) -> None:
     exp = load_experiment(name)
     assert exp.method == name.split("_")[0] if name != "quick" else exp.method == "gp"
@@ -94,5 +95,5 @@ def test_short_idb_run_improves() -> None:
         [evaluate_payload(exp.model_dump_json(), g, i, p).fitness
          for i, p in enumerate(payloads)]))
     best = [s.best_fitness for s in result.history]
-    assert all(b <= a for a, b in zip(best, best[1:], strict=False))  # elitism
+    assert all(b <= a for a, b in itertools.pairwise(best))  # elitism
     assert best[-1] < best[0]
