@@ -56,6 +56,9 @@ def register(app: typer.Typer) -> None:
         = False,
         prefix: Annotated[str, typer.Option("--prefix")] = "plumeforge",
         log_level: Annotated[str, typer.Option("--log-level")] = "WARNING",
+        zenoh_config: Annotated[str | None, typer.Option(
+            "--zenoh-config", help="Zenoh JSON5 file merged under the session (auth, TLS)")]
+        = None,
     ) -> None:
         """Coordinator + in-process Zenoh router + local workers, on a SQLite file."""
         from common.config import ConfigError, load_experiment
@@ -71,7 +74,7 @@ def register(app: typer.Typer) -> None:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
         store = open_store(db)
         coordinator = Coordinator(store, listen=None if router else zenoh_endpoint,
-                                  connect=router, prefix=prefix)
+                                  connect=router, prefix=prefix, zenoh_config=zenoh_config)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
         endpoint = router or zenoh_endpoint
@@ -97,6 +100,23 @@ def register(app: typer.Typer) -> None:
                     typer.echo(json.dumps(run_summary(store, run_id)))
             coordinator.close()
 
+    from common.cli._app import bench_app
+
+    @bench_app.command("service")
+    def bench_service_command(
+        as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+        experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
+        generations: Annotated[int, typer.Option("--generations", min=2)] = 6,
+    ) -> None:
+        """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
+        from services._bench import bench_service
+
+        result = bench_service(experiment, generations)
+        for key, value in result.items():
+            typer.echo(f"{key:28s} {value}")
+        if as_json:
+            typer.echo(json.dumps(result))
+
     @app.command("router")
     def router_command(
         listen: Annotated[str, typer.Option("--listen", help="endpoint to listen on")]
@@ -109,9 +129,12 @@ def register(app: typer.Typer) -> None:
 
         from common.wire import router_config
 
-        text = config.read_text() if config else router_config(listen)
-        session = zenoh.open(zenoh.Config.from_json5(text))
-        typer.echo(f"router listening on {listen}", err=True)
+        if config is not None:
+            session = zenoh.open(zenoh.Config.from_file(str(config)))
+            typer.echo(f"router started from {config}", err=True)
+        else:
+            session = zenoh.open(zenoh.Config.from_json5(router_config(listen)))
+            typer.echo(f"router listening on {listen}", err=True)
         stop = threading.Event()
         signal.signal(signal.SIGTERM, lambda *a: stop.set())
         signal.signal(signal.SIGINT, lambda *a: stop.set())

@@ -21,8 +21,11 @@ def register(app: typer.Typer) -> None:
         prefix: Annotated[str, typer.Option("--prefix", help="key prefix of the deployment")]
         = "plumeforge",
         log_level: Annotated[str, typer.Option("--log-level")] = "INFO",
+        zenoh_config: Annotated[str | None, typer.Option(
+            "--zenoh-config", help="Zenoh JSON5 file merged under the session (auth, TLS)")]
+        = None,
     ) -> None:
         """Evaluate jobs for a coordinator; join and leave at any time (SIGTERM exits cleanly)."""
         from workers import run_workers
 
-        raise typer.Exit(run_workers(connect, processes, prefix, log_level))
+        raise typer.Exit(run_workers(connect, processes, prefix, log_level, zenoh_config))

@@ -16,12 +16,14 @@ log = logging.getLogger("plumeforge.worker")
 
 
 def start_worker_processes(connect: str, processes: int, prefix: str = "plumeforge",
-                           log_level: str = "INFO") -> list[multiprocessing.process.BaseProcess]:
+                           log_level: str = "INFO", zenoh_config: str | None = None
+                           ) -> list[multiprocessing.process.BaseProcess]:
     """Start `processes` spawned worker processes (spawn: never fork a Zenoh session)."""
     ctx = multiprocessing.get_context("spawn")
     procs: list[multiprocessing.process.BaseProcess] = [
         ctx.Process(target=worker_main, args=(connect, prefix, processes),
-                    kwargs={"log_level": log_level}, name=f"worker-{k}", daemon=False)
+                    kwargs={"log_level": log_level, "zenoh_config": zenoh_config},
+                    name=f"worker-{k}", daemon=False)
         for k in range(processes)]
     for p in procs:
         p.start()
@@ -29,9 +31,9 @@ def start_worker_processes(connect: str, processes: int, prefix: str = "plumefor
 
 
 def run_workers(connect: str, processes: int, prefix: str = "plumeforge",
-                log_level: str = "INFO") -> int:
+                log_level: str = "INFO", zenoh_config: str | None = None) -> int:
     """Run the processes until they exit; SIGTERM/SIGINT are passed on to them."""
-    procs = start_worker_processes(connect, processes, prefix, log_level)
+    procs = start_worker_processes(connect, processes, prefix, log_level, zenoh_config)
 
     def stop(signum: int, frame: Any) -> None:
         for p in procs:

@@ -37,6 +37,7 @@ from common.wire import (
     client_config,
     decode,
     encode,
+    session_config,
 )
 
 __all__ = ["Worker", "worker_main"]
@@ -48,12 +49,14 @@ class Worker:
     """The loop of one worker process."""
 
     def __init__(self, connect: str, prefix: str = "plumeforge", worker_id: str | None = None,
-                 prefetch: int = 2, poll_timeout_s: float = 12.0, processes: int = 1) -> None:
+                 prefetch: int = 1, poll_timeout_s: float = 12.0, processes: int = 1,
+                 zenoh_config: str | None = None) -> None:
         self.keys = Keys(prefix)
         self.worker_id = worker_id or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:4]}"
         self.hello = encode(Hello(worker_id=self.worker_id, host=socket.gethostname(),
                                   pid=os.getpid(), processes=processes))
         self.connect = connect
+        self.zenoh_config = zenoh_config
         self.prefetch = prefetch
         self.poll_timeout_s = poll_timeout_s
         self.jobs: queue.Queue[JobMessage] = queue.Queue()
@@ -67,7 +70,8 @@ class Worker:
         delay = 0.2
         while True:
             try:
-                return zenoh.open(zenoh.Config.from_json5(client_config(self.connect)))
+                return zenoh.open(session_config(client_config(self.connect),
+                                                 self.zenoh_config))
             except zenoh.ZError as err:  # no router yet: back off and retry
                 if self.stopping.is_set():
                     raise
@@ -183,12 +187,13 @@ def warm_up() -> None:
 
 
 def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
-                warm: bool = True, log_level: str = "INFO") -> None:
+                warm: bool = True, log_level: str = "INFO",
+                zenoh_config: str | None = None) -> None:
     """Entry point of one worker process (spawned by `plumeforge worker`)."""
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     if warm:
         warm_up()
-    worker = Worker(connect, prefix, processes=processes)
+    worker = Worker(connect, prefix, processes=processes, zenoh_config=zenoh_config)
 
     def stop(signum: int, frame: Any) -> None:
         worker.stopping.set()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,11 @@ class ConfigError(ValueError):
 
 
 def configs_dir(kind: str) -> Path:
-    """A folder of bundled configs, ``configs/<kind>`` at the project root."""
+    """A folder of bundled configs: ``$PLUMEFORGE_CONFIGS/<kind>``, else ``configs/<kind>``
+    at the project root (a source checkout or an editable install)."""
+    env = os.environ.get("PLUMEFORGE_CONFIGS")
+    if env and (Path(env) / kind).is_dir():
+        return Path(env) / kind
     here = Path(__file__).resolve()
     for parent in here.parents:
         candidate = parent / "configs" / kind

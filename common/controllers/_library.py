@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from common.config import configs_dir
 from common.controllers._statements import ControllerSyntaxError
 from common.controllers._text import parse_controller
 from common.gp import Genome, PrimitiveSet, osl_primitives, render
@@ -38,12 +39,7 @@ _HEADER = re.compile(r"^\s*#\s*primitives\s*:\s*(?P<name>.*?)\s*$", re.IGNORECAS
 
 def controllers_dir() -> Path:
     """The folder of the bundled controller files (configs/controllers)."""
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "configs" / "controllers"
-        if candidate.is_dir():
-            return candidate
-    raise FileNotFoundError("configs/controllers not found next to the installed package")
+    return configs_dir("controllers")
 
 
 def controller_names() -> list[str]:

@@ -1,6 +1,12 @@
 """The wire protocol between coordinator and workers: messages, keys, session configs."""
 
-from common.wire._keys import DEFAULT_ENDPOINT, Keys, client_config, router_config
+from common.wire._keys import (
+    DEFAULT_ENDPOINT,
+    Keys,
+    client_config,
+    router_config,
+    session_config,
+)
 from common.wire._messages import (
     MAX_MESSAGE_BYTES,
     PROTOCOL,
@@ -29,4 +35,5 @@ __all__ = [
     "decode",
     "encode",
     "router_config",
+    "session_config",
 ]

@@ -6,7 +6,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_ENDPOINT", "Keys", "client_config", "router_config"]
+__all__ = ["DEFAULT_ENDPOINT", "Keys", "client_config", "router_config", "session_config"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -62,3 +62,29 @@ def client_config(connect: str = DEFAULT_ENDPOINT, lease_ms: int = 2000,
     cfg.update({"mode": "client", "connect": {"endpoints": [connect]}})
     cfg["transport"]["link"] = {"tx": {"lease": lease_ms}}
     return json.dumps(cfg)
+
+
+def session_config(text: str, base_file: str | None = None) -> Any:
+    """A zenoh.Config: `text`'s keys laid over a user's JSON5 file (credentials, TLS, ...).
+
+    Without a file this is just `text`. With one, the file is read by zenoh
+    and each top-level key of `text` (mode, endpoints, scouting, lease) is
+    inserted over it, so a file holding `transport/auth/usrpwd` or TLS
+    settings works with every plumeforge command.
+    """
+    import zenoh
+
+    if base_file is None:
+        return zenoh.Config.from_json5(text)
+    config = zenoh.Config.from_file(base_file)
+    for key, value in json.loads(text).items():
+        _insert(config, key, value)
+    return config
+
+
+def _insert(config: Any, path: str, value: Any) -> None:
+    if isinstance(value, dict) and value:
+        for key, inner in value.items():
+            _insert(config, f"{path}/{key}", inner)
+    else:
+        config.insert_json5(path, json.dumps(value))

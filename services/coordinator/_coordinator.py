@@ -31,7 +31,8 @@ class Coordinator:
 
     def __init__(self, store: Store, listen: str | None = "tcp/127.0.0.1:7447",
                  connect: str | None = None, prefix: str = "plumeforge",
-                 lease_s: float = 120.0, hold_s: float = 5.0) -> None:
+                 lease_s: float = 120.0, hold_s: float = 5.0,
+                 zenoh_config: str | None = None) -> None:
         self.store = store
         self.keys = Keys(prefix)
         self.lease_s = lease_s
@@ -43,7 +44,12 @@ class Coordinator:
         self.sizing = JobSizing(self.worker_processes)
         self.transport = CoordinatorTransport(self.dispatcher, self.keys, listen, connect,
                                               hold_s, on_hello=self._hello,
-                                              on_worker_left=self._left)
+                                              on_worker_left=self._left,
+                                              config_file=zenoh_config)
+        self._stop = threading.Event()
+        self._flusher = threading.Thread(target=self._flush_workers, name="workers",
+                                         daemon=True)
+        self._flusher.start()
         self._evaluations = 0
 
     # -- lifecycle --------------------------------------------------------------------
@@ -65,6 +71,8 @@ class Coordinator:
             loop.stop_event.set()  # not a pause: the run stays "running" and resumes later
         for loop in loops:
             loop.join(timeout=10)
+        self._stop.set()
+        self._flush_workers_once()
         self.transport.close()
         self.store.close()
 
@@ -164,6 +172,20 @@ class Coordinator:
         self.store.upsert_worker(WorkerRecord(worker_id, w["host"], w["processes"],
                                               w["joined_at"], w["left_at"], w["evaluations"],
                                               w["evaluations"] / max(alive, 1e-9)))
+
+    def _flush_workers(self) -> None:
+        while not self._stop.wait(2.0):
+            self._flush_workers_once()
+
+    def _flush_workers_once(self) -> None:
+        """Save every worker's evaluation count and throughput (every 2 s and at close)."""
+        with self._lock:
+            ids = list(self._workers)
+            for worker_id in ids:
+                try:
+                    self._persist_worker(worker_id)
+                except Exception:  # a closing store: the next flush or start catches up
+                    log.exception("saving worker %s failed", worker_id)
 
     def worker_processes(self) -> int:
         """Live worker processes (each process polls with its own id)."""

@@ -42,7 +42,7 @@ log = logging.getLogger("plumeforge.run")
 class JobSizing:
     """How many individuals go in one job: about 4 jobs per worker process, 4..64 each."""
 
-    def __init__(self, processes: Callable[[], int], per_process: int = 4, smallest: int = 4,
+    def __init__(self, processes: Callable[[], int], per_process: int = 6, smallest: int = 4,
                  largest: int = 64) -> None:
         self.processes = processes
         self.per_process = per_process

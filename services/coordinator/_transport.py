@@ -26,6 +26,7 @@ from common.wire import (
     client_config,
     decode,
     router_config,
+    session_config,
 )
 from services.coordinator._dispatcher import Dispatcher, PendingQuery
 
@@ -40,7 +41,8 @@ class CoordinatorTransport:
     def __init__(self, dispatcher: Dispatcher, keys: Keys, listen: str | None,
                  connect: str | None, hold_s: float = 5.0,
                  on_hello: Callable[[Hello], None] | None = None,
-                 on_worker_left: Callable[[str], None] | None = None) -> None:
+                 on_worker_left: Callable[[str], None] | None = None,
+                 config_file: str | None = None) -> None:
         self.dispatcher = dispatcher
         self.keys = keys
         self.hold_s = hold_s
@@ -48,7 +50,7 @@ class CoordinatorTransport:
         self._on_left = on_worker_left or (lambda w: None)
         config = client_config(connect) if connect else router_config(listen or
                                                                      "tcp/127.0.0.1:7447")
-        self.session = self._open(config)
+        self.session = self._open(config, config_file)
         cb = zenoh.handlers.Callback
         self._next = self.session.declare_queryable(keys.next_job, cb(self._on_next,
                                                                       indirect=False))
@@ -62,11 +64,11 @@ class CoordinatorTransport:
         self._reaper.start()
 
     @staticmethod
-    def _open(config: str) -> zenoh.Session:
+    def _open(config: str, config_file: str | None) -> zenoh.Session:
         delay = 0.2
         for _ in range(50):
             try:
-                return zenoh.open(zenoh.Config.from_json5(config))
+                return zenoh.open(session_config(config, config_file))
             except zenoh.ZError as err:  # a router not up yet: retry with backoff
                 log.warning("zenoh open failed (%s); retrying in %.1f s", err, delay)
                 time.sleep(delay)
