@@ -16,6 +16,7 @@ import time
 import uuid
 import zlib
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -119,20 +120,32 @@ class RunLoop(threading.Thread):
         generation = record.generations_done
         self.store.set_run_status(self.run_id, "running")
         self.on_event("run_status", {"run_id": self.run_id, "status": "running"})
-        while generation < self.exp.generations:
-            if self.stop_event.is_set():
-                self._stopped()
-                return
-            t0 = time.time()
-            payloads = engine.ask(state)
-            results = self._evaluate(payloads, generation)
-            if results is None:  # stopped while evaluating: nothing of it is kept
-                self._stopped()
-                return
-            fitness = np.array([results[i].fitness for i in range(len(payloads))])
-            state = engine.tell(state, fitness)
-            self._commit(engine, state, generation, payloads, results, time.time() - t0)
-            generation += 1
+        # Generation g is committed by a second thread while generation g + 1 is
+        # evaluated: the workers never wait for the database. Safe for resume: a
+        # crash before the commit lands just means g is evaluated again, with the
+        # same seeds and so the same numbers.
+        with ThreadPoolExecutor(1, thread_name_prefix=f"commit-{self.run_id}") as committer:
+            pending: Future[None] | None = None
+            while generation < self.exp.generations:
+                if self.stop_event.is_set():
+                    break
+                t0 = time.time()
+                payloads = engine.ask(state)
+                results = self._evaluate(payloads, generation)
+                if results is None:  # stopped while evaluating: nothing of it is kept
+                    break
+                fitness = np.array([results[i].fitness for i in range(len(payloads))])
+                state = engine.tell(state, fitness)
+                if pending is not None:
+                    pending.result()  # commits stay in order, one at a time
+                pending = committer.submit(self._commit, engine, state, generation, payloads,
+                                           results, time.time() - t0)
+                generation += 1
+            if pending is not None:
+                pending.result()
+        if generation < self.exp.generations:
+            self._stopped()
+            return
         self._finish(engine, state)
 
     def _evaluate(self, payloads: list[dict[str, Any]],
