@@ -106,16 +106,17 @@ def gp_config_of(exp: ExperimentConfig) -> GPConfig:
 
 def payload_of_genome(genome: Genome) -> dict[str, Any]:
     """Compact JSON form: symbol ids and the parameter matrix (None for unused cells)."""
-    par = [[None if np.isnan(v) else float(v) for v in row] for row in genome.par]
-    return {"sym": [int(s) for s in genome.sym], "par": par}
+    par = genome.par.astype(object)
+    par[np.isnan(genome.par)] = None  # vectorised: this runs for every individual, twice
+    return {"sym": genome.sym.tolist(), "par": par.tolist()}
 
 
 def genome_of_payload(pset: PrimitiveSet, payload: dict[str, Any]) -> Genome:
     """Inverse of :func:`payload_of_genome`; raises GenomeError/ValueError when malformed."""
     sym = np.asarray(payload["sym"], dtype=np.int32)
-    par = np.array([[np.nan if v is None else v for v in row] for row in payload["par"]],
-                   dtype=np.float64).reshape(len(sym), pset.n_columns)
-    genome = Genome(sym, par)
+    cells = np.array(payload["par"], dtype=object).reshape(len(sym), pset.n_columns)
+    cells[np.equal(cells, None)] = np.nan
+    genome = Genome(sym, cells.astype(np.float64))
     validate(pset, genome)
     return genome
 

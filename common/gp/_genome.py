@@ -96,15 +96,18 @@ def validate(pset: PrimitiveSet, genome: Genome) -> None:
     if not is_valid_prefix(genome.sym, pset.arity_array()):
         raise GenomeError("prefix string does not parse into one tree "
                           "(missing or spare genes)")
-    for i, s in enumerate(genome.sym):
-        used = set(pset.symbol_columns(int(s)))
-        for c in range(pset.n_columns):
-            filled = not math.isnan(genome.par[i, c])
-            if filled != (c in used):
-                raise GenomeError(f"node {i} ({pset.symbols[s].name}): parameter "
-                                  f"{pset.columns[c]!r} {'unexpected' if filled else 'missing'}")
-            if filled and not math.isfinite(genome.par[i, c]):
-                raise GenomeError(f"node {i}: parameter {pset.columns[c]!r} is not finite")
+    # vectorised: every evaluation validates its genome, so this must cost microseconds
+    filled = ~np.isnan(genome.par)
+    wrong = np.argwhere(filled != pset.used_columns()[genome.sym])
+    if wrong.size:
+        i, c = (int(v) for v in wrong[0])
+        name = pset.symbols[int(genome.sym[i])].name
+        raise GenomeError(f"node {i} ({name}): parameter {pset.columns[c]!r} "
+                          f"{'unexpected' if filled[i, c] else 'missing'}")
+    infinite = np.argwhere(filled & ~np.isfinite(genome.par))
+    if infinite.size:
+        i, c = (int(v) for v in infinite[0])
+        raise GenomeError(f"node {i}: parameter {pset.columns[c]!r} is not finite")
 
 
 def genome_nodes(pset: PrimitiveSet, genome: Genome) -> list[Node]:

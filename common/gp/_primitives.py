@@ -185,6 +185,18 @@ class PrimitiveSet:
         arr.flags.writeable = False
         return arr
 
+    def used_columns(self) -> npt.NDArray[np.bool_]:
+        """[n_symbols, n_columns]: True where a symbol has that parameter."""
+        return self._used
+
+    @cached_property
+    def _used(self) -> npt.NDArray[np.bool_]:
+        arr = np.zeros((len(self.symbols), self.n_columns), dtype=np.bool_)
+        for k, cols in enumerate(self._symbol_columns):
+            arr[k, list(cols)] = True
+        arr.flags.writeable = False
+        return arr
+
     @cached_property
     def _symbol_columns(self) -> tuple[tuple[int, ...], ...]:
         return tuple(tuple(self.columns.index(p.name) for p in s.params) for s in self.symbols)
