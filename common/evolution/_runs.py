@@ -115,7 +115,7 @@ def genome_of_payload(pset: PrimitiveSet, payload: dict[str, Any]) -> Genome:
     """Inverse of :func:`payload_of_genome`; raises GenomeError/ValueError when malformed."""
     sym = np.asarray(payload["sym"], dtype=np.int32)
     cells = np.array(payload["par"], dtype=object).reshape(len(sym), pset.n_columns)
-    cells[np.equal(cells, None)] = np.nan
+    cells[cells == None] = np.nan  # noqa: E711 - elementwise test on an object array
     genome = Genome(sym, cells.astype(np.float64))
     validate(pset, genome)
     return genome
