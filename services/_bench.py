@@ -49,6 +49,7 @@ def _service(workers: int, body: Any) -> Any:
     with tempfile.TemporaryDirectory() as tmp:
         endpoint = f"tcp/127.0.0.1:{_port()}"
         coordinator = Coordinator(open_store(Path(tmp) / "bench.db"), listen=endpoint)
+        coordinator.start()
         procs = start_worker_processes(endpoint, workers, log_level="WARNING")
         try:
             deadline = time.time() + 300
@@ -103,11 +104,13 @@ def _dispatch_rate(n_items: int = 40_000, per_job: int = 64) -> float:
     return float(_service(2, body))
 
 
-def bench_service(experiment: str = "g1_stable_corner", generations: int = 6) -> dict[str, Any]:
-    """The figures above, as a dict."""
+def bench_service(experiment: str = "g1_stable_corner", generations: int = 10,
+                  repeats: int = 2) -> dict[str, Any]:
+    """The figures above, as a dict; each rate is the best of `repeats` runs (this shared
+    VM's timings vary by ±15% from run to run)."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})
-    local = _local_rate(exp)
-    service = _service_rate(exp)
+    local = max(_local_rate(exp) for _ in range(repeats))
+    service = max(_service_rate(exp) for _ in range(repeats))
     dispatch = _dispatch_rate()
     return {"experiment": exp.name, "population": exp.population, "generations": generations,
             "local_evals_per_s": round(local, 1), "service_evals_per_s": round(service, 1),

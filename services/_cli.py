@@ -86,8 +86,7 @@ def register(app: typer.Typer) -> None:
         signal.signal(signal.SIGINT, lambda *a: done.set())
         try:
             while not done.wait(0.5):
-                if exit_when_done and all(coordinator.run(r).status not in ("queued", "running")
-                                          for r in run_ids):
+                if exit_when_done and not coordinator.busy():
                     break
         finally:
             for p in procs:
@@ -106,12 +105,13 @@ def register(app: typer.Typer) -> None:
     def bench_service_command(
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
         experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
-        generations: Annotated[int, typer.Option("--generations", min=2)] = 6,
+        generations: Annotated[int, typer.Option("--generations", min=2)] = 10,
+        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 2,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
         from services._bench import bench_service
 
-        result = bench_service(experiment, generations)
+        result = bench_service(experiment, generations, repeats)
         for key, value in result.items():
             typer.echo(f"{key:28s} {value}")
         if as_json:

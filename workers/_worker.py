@@ -60,6 +60,7 @@ class Worker:
         self.prefetch = prefetch
         self.poll_timeout_s = poll_timeout_s
         self.jobs: queue.Queue[JobMessage] = queue.Queue()
+        self.slots = threading.Semaphore(prefetch)  # jobs the fetcher may hold unstarted
         self.outbox: queue.Queue[ResultMessage | None] = queue.Queue()
         self.stopping = threading.Event()
         self.evaluations = 0
@@ -82,15 +83,15 @@ class Worker:
     # -- fetching -------------------------------------------------------------------
     def _fetch_loop(self) -> None:
         while not self.stopping.is_set():
-            if self.jobs.qsize() >= self.prefetch:
-                time.sleep(0.005)
+            if not self.slots.acquire(timeout=0.2):  # the evaluator frees a slot per job
                 continue
             job = self._poll()
-            if job is not None:
-                if self.stopping.is_set():
-                    self._release(job)
-                else:
-                    self.jobs.put(job)
+            if job is None:
+                self.slots.release()
+            elif self.stopping.is_set():
+                self._release(job)
+            else:
+                self.jobs.put(job)
 
     def _poll(self) -> JobMessage | None:
         try:
@@ -162,6 +163,7 @@ class Worker:
                 job = self.jobs.get(timeout=0.2)
             except queue.Empty:
                 continue
+            self.slots.release()  # fetch the next one while this one is evaluated
             self.outbox.put(self.evaluate(job))
         fetcher.join(timeout=self.poll_timeout_s + 1)
         while True:  # give back what was fetched but not started

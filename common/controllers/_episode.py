@@ -77,7 +77,7 @@ class EpisodeResult:
         return float(self.steps_run * self.dt_s)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _episode_arrays(ctl: CompiledController, tape: PlumeTape, world: World, poses: np.ndarray,
                     n_steps: int, seed: np.uint64, stop_on_first: bool, record: bool,
                     info: InfotaxisBuffers

@@ -69,17 +69,19 @@ def _unf(x: float | str) -> float:
 
 
 def _genome_out(pset: PrimitiveSet, g: Genome) -> dict[str, Any]:
-    vals = [float(g.par[i, c]) for i, s in enumerate(g.sym) for c in pset.symbol_columns(int(s))]
-    return {"s": g.sym.tolist(), "p": vals}
+    # the used cells in row-major order; vectorised, as a state holds ~1000 genomes
+    return {"s": g.sym.tolist(), "p": g.par[pset.used_columns()[g.sym]].tolist()}
 
 
 def _genome_in(pset: PrimitiveSet, d: dict[str, Any]) -> Genome:
     sym = np.asarray(d["s"], dtype=np.int32)
     par = np.full((sym.shape[0], pset.n_columns), np.nan)
-    vals = iter(d["p"])
-    for i, s in enumerate(sym):
-        for c in pset.symbol_columns(int(s)):
-            par[i, c] = next(vals)
+    mask = pset.used_columns()[sym]
+    vals = np.asarray(d["p"], dtype=np.float64)
+    if vals.shape != (int(mask.sum()),):
+        raise ValueError(f"genome has {vals.size} parameter values, its symbols need "
+                         f"{int(mask.sum())}")
+    par[mask] = vals
     return Genome(sym, par)
 
 

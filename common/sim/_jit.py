@@ -18,6 +18,7 @@ def hot_kernel(fn: F) -> F:
     Measured here (bench/kernel_overhead.py): every inlined helper taking a
     tuple of arrays (PlumeTape, World) cost ~40 ns per call in incref/decref
     calls, ~8x the work itself. A kernel built with this decorator must not
-    allocate arrays; its caller passes every buffer in.
+    allocate arrays; its caller passes every buffer in. It also releases the GIL,
+    so a worker's transport threads run while it computes.
     """
-    return njit(cache=True, _nrt=False)(fn)  # type: ignore[call-overload]
+    return njit(cache=True, nogil=True, _nrt=False)(fn)  # type: ignore[call-overload]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import queue
 import threading
@@ -55,6 +56,11 @@ class Coordinator:
     # -- lifecycle --------------------------------------------------------------------
     def start(self) -> list[str]:
         """Resume every run left queued or running by a previous coordinator."""
+        # Each generation allocates ~10^5 short-lived objects (payloads, messages,
+        # rows); with the default thresholds full collections ran ~120 ms every
+        # other generation, stealing a core's worth from the workers.
+        gc.freeze()
+        gc.set_threshold(50_000, 50, 100)
         resumed = []
         for run in self.store.list_runs():
             if run.status in ("queued", "running"):
@@ -135,14 +141,15 @@ class Coordinator:
 
     def wait(self, run_id: str, timeout: float | None = None) -> RunRecord:
         """Block until the run is no longer queued/running (or timeout)."""
-        end = None if timeout is None else time.time() + timeout
-        while True:
-            run = self.run(run_id)
-            if run.status not in ("queued", "running"):
-                return run
-            if end is not None and time.time() > end:
-                return run
-            time.sleep(0.2)
+        loop = self._loop(run_id)
+        if loop is not None:  # joining the thread costs nothing, polling the store does
+            loop.join(timeout)
+        return self.run(run_id)
+
+    def busy(self) -> bool:
+        """Whether any run loop is still going."""
+        with self._lock:
+            return any(loop.is_alive() for loop in self._loops.values())
 
     # -- workers ----------------------------------------------------------------------
     def _hello(self, hello: Hello) -> None:

@@ -43,7 +43,7 @@ log = logging.getLogger("plumeforge.run")
 class JobSizing:
     """How many individuals go in one job: about 4 jobs per worker process, 4..64 each."""
 
-    def __init__(self, processes: Callable[[], int], per_process: int = 6, smallest: int = 4,
+    def __init__(self, processes: Callable[[], int], per_process: int = 12, smallest: int = 4,
                  largest: int = 64) -> None:
         self.processes = processes
         self.per_process = per_process
@@ -96,6 +96,7 @@ class RunLoop(threading.Thread):
         self.stop_event = threading.Event()
         self.stop_reason = ""
         self._job_ids: set[str] = set()
+        self._writer: ThreadPoolExecutor
 
     def stop(self, reason: str) -> None:
         """Ask the loop to stop after (pause) or instead of (cancel) this generation."""
@@ -125,6 +126,7 @@ class RunLoop(threading.Thread):
         # crash before the commit lands just means g is evaluated again, with the
         # same seeds and so the same numbers.
         with ThreadPoolExecutor(1, thread_name_prefix=f"commit-{self.run_id}") as committer:
+            self._writer = committer
             pending: Future[None] | None = None
             while generation < self.exp.generations:
                 if self.stop_event.is_set():
@@ -154,22 +156,26 @@ class RunLoop(threading.Thread):
         size = self.sizing(len(payloads))
         exp_json = self.exp.model_dump_json()
         jobs = []
-        for start in range(0, len(payloads), size):
+        n_jobs = math.ceil(len(payloads) / size)
+        for start in range(n_jobs):
+            # interleaved, not contiguous: the ask order groups offspring, random and
+            # elitist immigrants, whose costs differ, and even jobs finish together
             items = [JobItem(index=i, payload=payloads[i])
-                     for i in range(start, min(start + size, len(payloads)))]
+                     for i in range(start, len(payloads), n_jobs)]
             message = JobMessage(job_id=f"{self.run_id}.{generation}.{start}."
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
                                  generation=generation, experiment=exp_json, items=items,
                                  noop=self.noop)
             jobs.append(Job(message, collector.add, self.lease_s))
         self._job_ids = {j.job_id for j in jobs}
-        self.store.upsert_jobs([_job_record(j, "queued") for j in jobs])
+        # job rows are bookkeeping: written by the commit thread, never blocking dispatch
+        self._writer.submit(self.store.upsert_jobs, [_job_record(j, "queued") for j in jobs])
         self.dispatcher.submit(jobs)
         complete = collector.wait(self.stop_event)
         self.dispatcher.cancel(self._job_ids)
         if not complete:
             return None
-        self.store.upsert_jobs([_job_record(j, "done") for j in jobs])
+        self._writer.submit(self.store.upsert_jobs, [_job_record(j, "done") for j in jobs])
         return collector.results
 
     def _commit(self, engine: RunEngine, state: Any, generation: int,
@@ -181,9 +187,9 @@ class RunLoop(threading.Thread):
                        for i in range(len(payloads))]
         trajectories = []
         if self.record_best:
-            best_payload = engine.population(state)[0][int(np.argmin(engine.population(state)[1]))]
+            population, fitness = engine.population(state)
             trajectories.append(best_trajectory(self.exp, self.run_id, generation,
-                                                best_payload))
+                                                population[int(np.argmin(fitness))]))
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
