@@ -1,5 +1,6 @@
 # plumeforge — the two entry points of the README.
-#   make run    set up .venv/ and run the main job (embedded local stack)
+#   make run    set up .venv/ and run the main job: the embedded stack (SQLite,
+#               in-process Zenoh router, local workers) evolving configs/experiments/quick.yaml
 #   make test   set up .venv/ and run the whole test suite (what CI runs)
 PY ?= python3
 VENV := .venv
@@ -16,7 +17,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/plumeforge demo --out demo.png
+	$(VENV)/bin/plumeforge up --db plumeforge.db --submit quick --exit-when-done
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -34,6 +34,27 @@ def run_summary(store: Any, run_id: str) -> dict[str, Any]:
     return out
 
 
+def describe_run(store: Any, summary: dict[str, Any]) -> str:
+    """A run's outcome for a person: status, fitness, validation, the best controller."""
+    import numpy as np
+
+    from common.config import ExperimentConfig
+    from common.evolution import RunEngine
+
+    run = store.get_run(summary["run_id"])
+    lines = [f"run {run.run_id} ({run.name}): {run.status}, {summary['generations']} "
+             f"generation(s)"]
+    if summary["best_fitness"]:
+        lines[0] += f", best fitness {summary['best_fitness'][-1]:.4f}"
+    if summary.get("validation_success_rate") is not None:
+        lines[0] += f", validation success {summary['validation_success_rate']:.0%}"
+    if run.engine_state is not None:
+        engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
+        payloads, fitness = engine.population(engine.loads(run.engine_state))
+        lines.append(engine.describe(payloads[int(np.argmin(fitness))]))
+    return "\n".join(lines)
+
+
 def register(app: typer.Typer) -> None:
     @app.command()
     def up(
@@ -94,9 +115,12 @@ def register(app: typer.Typer) -> None:
                     os.kill(p.pid, signal.SIGTERM)
             for p in procs:
                 p.join(timeout=30)
-            if as_json:
-                for run_id in run_ids:
-                    typer.echo(json.dumps(run_summary(store, run_id)))
+            for run_id in run_ids:
+                summary = run_summary(store, run_id)
+                if as_json:
+                    typer.echo(json.dumps(summary))
+                else:
+                    typer.echo(describe_run(store, summary))
             coordinator.close()
 
     from common.cli._app import bench_app
