@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from common.gp._selection import immigrant_counts
+from common.gp._selection import check_room, resolve_immigrants
 
 __all__ = ["EI_BOUNDS", "EI_GENES", "GAConfig"]
 
@@ -46,18 +46,13 @@ class GAConfig:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
         if self.tournament_size < 1 or self.elite_size < 0:
             raise ValueError("tournament_size must be >= 1 and elite_size >= 0")
-        n_rand, n_elit = self.immigrants
-        if min(n_rand, n_elit) < 0 or self.population_size - self.elite_size - n_rand - n_elit < 1:
-            raise ValueError(f"population_size {self.population_size} leaves no room for "
-                             f"variation after elite {self.elite_size} and immigrants "
-                             f"{n_rand}+{n_elit}")
+        check_room(self.population_size, self.elite_size, self.immigrants)
 
     @property
     def immigrants(self) -> tuple[int, int]:
         """(random, elitist) immigrants per generation."""
-        r, e = immigrant_counts(self.population_size)
-        return (r if self.random_immigrants is None else self.random_immigrants,
-                e if self.elitist_immigrants is None else self.elitist_immigrants)
+        return resolve_immigrants(self.population_size, self.random_immigrants,
+                                  self.elitist_immigrants)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict (tuples become lists)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
-from common.gp._selection import immigrant_counts
+from common.gp._selection import check_room, resolve_immigrants
 
 __all__ = ["Algorithm", "GPConfig"]
 
@@ -50,18 +50,13 @@ class GPConfig:
         if not 1 <= self.init_min_depth <= self.init_max_depth <= self.max_depth:
             raise ValueError("need 1 <= init_min_depth <= init_max_depth <= max_depth, got "
                              f"{self.init_min_depth}, {self.init_max_depth}, {self.max_depth}")
-        n_rand, n_elit = self.immigrants
-        if min(n_rand, n_elit) < 0 or self.offspring_per_generation - n_rand - n_elit < 1:
-            raise ValueError(f"population_size {self.population_size} leaves no room for "
-                             f"variation after elite {self.elite_size} and immigrants "
-                             f"{n_rand}+{n_elit}")
+        check_room(self.population_size, self.elite_size, self.immigrants)
 
     @property
     def immigrants(self) -> tuple[int, int]:
         """(random, elitist) immigrants per generation."""
-        r, e = immigrant_counts(self.population_size)
-        return (r if self.random_immigrants is None else self.random_immigrants,
-                e if self.elitist_immigrants is None else self.elitist_immigrants)
+        return resolve_immigrants(self.population_size, self.random_immigrants,
+                                  self.elitist_immigrants)
 
     @property
     def offspring_per_generation(self) -> int:

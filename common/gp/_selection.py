@@ -34,3 +34,19 @@ def immigrant_counts(population_size: int, random_share: float = 0.07,
         return int(np.floor(p * population_size + 0.5))
 
     return share(random_share), share(elitist_share)
+
+
+def resolve_immigrants(population_size: int, random_immigrants: int | None,
+                       elitist_immigrants: int | None) -> tuple[int, int]:
+    """(random, elitist) immigrants: the given counts, else the thesis's shares."""
+    r, e = immigrant_counts(population_size)
+    return (r if random_immigrants is None else random_immigrants,
+            e if elitist_immigrants is None else elitist_immigrants)
+
+
+def check_room(population_size: int, elite_size: int, immigrants: tuple[int, int]) -> None:
+    """ValueError unless variation still makes at least one offspring per generation."""
+    n_rand, n_elit = immigrants
+    if min(n_rand, n_elit) < 0 or population_size - elite_size - n_rand - n_elit < 1:
+        raise ValueError(f"population_size {population_size} leaves no room for variation "
+                         f"after elite {elite_size} and immigrants {n_rand}+{n_elit}")
