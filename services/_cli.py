@@ -51,8 +51,34 @@ def describe_run(store: Any, summary: dict[str, Any]) -> str:
     if run.engine_state is not None:
         engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
         payloads, fitness = engine.population(engine.loads(run.engine_state))
-        lines.append(engine.describe(payloads[int(np.argmin(fitness))]))
+        best = payloads[int(np.argmin(fitness))]
+        if "sym" in best:  # a tree: show it without introns, as the thesis does
+            from common.evolution import genome_of_payload, payload_of_genome
+            from common.gp import simplify
+
+            best = payload_of_genome(simplify(engine.pset, genome_of_payload(engine.pset,
+                                                                              best)))
+        lines.append(engine.describe(best))
     return "\n".join(lines)
+
+
+def _progress(coordinator: Any, stop: threading.Event) -> None:
+    """Print each committed generation and each run's end (stderr), as they happen."""
+    events = coordinator.subscribe()
+    try:
+        while not stop.is_set():
+            try:
+                kind, data = events.get(timeout=0.5)
+            except Exception:  # queue.Empty
+                continue
+            if kind == "generation":
+                typer.echo(f"  run {data['run_id']} generation {data['generation']}: best "
+                           f"{data['best_fitness']:.4f}, mean size {data['mean_size']:.1f}, "
+                           f"{data['seconds']:.1f} s", err=True)
+            elif kind in ("worker_joined", "worker_left"):
+                typer.echo(f"  {kind.replace('_', ' ')}: {data['worker_id']}", err=True)
+    finally:
+        coordinator.unsubscribe(events)
 
 
 def register(app: typer.Typer) -> None:
@@ -101,8 +127,10 @@ def register(app: typer.Typer) -> None:
         endpoint = router or zenoh_endpoint
         procs = start_worker_processes(endpoint, workers, prefix, log_level) if workers else []
         typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
-                   f"runs: {', '.join(run_ids) or 'none'}", err=True)
+                   f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
+                   f"kernels: about a minute)", err=True)
         done = threading.Event()
+        threading.Thread(target=_progress, args=(coordinator, done), daemon=True).start()
         signal.signal(signal.SIGTERM, lambda *a: done.set())
         signal.signal(signal.SIGINT, lambda *a: done.set())
         try:
