@@ -74,7 +74,7 @@ class Coordinator:
         with self._lock:
             loops = list(self._loops.values())
         for loop in loops:
-            loop.stop_event.set()  # not a pause: the run stays "running" and resumes later
+            loop.stop("shutdown")  # not a pause: the run stays "running" and resumes later
         for loop in loops:
             loop.join(timeout=10)
         self._stop.set()

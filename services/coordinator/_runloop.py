@@ -198,6 +198,8 @@ class RunLoop(threading.Thread):
         self.on_event("generation", {"run_id": self.run_id, **stats.to_dict()})
 
     def _stopped(self) -> None:
+        if self.stop_reason == "shutdown":  # the coordinator stops: the run stays "running"
+            return  # and the next coordinator resumes it, as after a crash
         status: RunStatus = "cancelled" if self.stop_reason == "cancelled" else "paused"
         self.store.set_run_status(self.run_id, status)
         self.on_event("run_status", {"run_id": self.run_id, "status": status})

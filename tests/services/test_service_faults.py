@@ -68,7 +68,9 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
     assert max_job_attempt(db) >= 2  # the dead worker's jobs were handed out again
 
 
-def test_coordinator_killed_and_restarted(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["kill-9", "sigterm"])
+def test_coordinator_stopped_and_restarted(tmp_path: Path, sig: int) -> None:
+    """kill -9 (a crash) or SIGTERM (a clean stop): either way the next `up` resumes."""
     exp = write_experiment(tmp_path, **SLOW)
     reference = local_reference(exp)
     db, port = tmp_path / "run.db", free_port()
@@ -78,7 +80,7 @@ def test_coordinator_killed_and_restarted(tmp_path: Path) -> None:
                   str(exp), "--exit-when-done", "--json", log=tmp_path / "up1")
     try:
         wait_for(lambda: committed_generations(db) >= 2, 600, "two generations")
-        stop(first, signal.SIGKILL)
+        stop(first, sig)
         assert committed_generations(db) < SLOW["generations"]
         second = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint,
                        "--exit-when-done", "--json", log=tmp_path / "up2")
