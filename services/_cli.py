@@ -81,7 +81,34 @@ def _progress(coordinator: Any, stop: threading.Event) -> None:
         coordinator.unsubscribe(events)
 
 
+def _start_api(coordinator: Any, host: str | None, port: int | None, log_level: str) -> Any:
+    """Serve the REST API in this process. An explicit --port/$PLUMEFORGE_PORT that cannot be
+    bound is an error; the default port in use only costs a warning (the runs go on)."""
+    from services.api import ApiServer, Settings, create_app
+
+    given = {k: v for k, v in {"host": host, "port": port}.items() if v is not None}
+    settings = Settings(**given)  # type: ignore[arg-type]
+    server = ApiServer(create_app(settings, coordinator), settings.host, settings.port,
+                       "warning" if log_level.upper() != "DEBUG" else "debug")
+    try:
+        server.start()
+    except RuntimeError as err:
+        if port is not None or "PLUMEFORGE_PORT" in os.environ:
+            coordinator.close()
+            raise typer.BadParameter(str(err), param_hint="--port") from None
+        typer.echo(f"warning: {err}; serving no API (use --port)", err=True)
+        return None
+    shown = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
+    typer.echo(f"API on http://{shown}:{server.port}/docs"
+               f"{' (token required for changes)' if settings.api_token else ''}", err=True)
+    return server
+
+
 def register(app: typer.Typer) -> None:
+    from services._client import register_client
+
+    register_client(app)
+
     @app.command()
     def up(
         workers: Annotated[int, typer.Option("--workers", min=0, max=1024,
@@ -106,8 +133,18 @@ def register(app: typer.Typer) -> None:
         zenoh_config: Annotated[str | None, typer.Option(
             "--zenoh-config", help="Zenoh JSON5 file merged under the session (auth, TLS)")]
         = None,
+        host: Annotated[str | None, typer.Option(
+            "--host", help="API bind address [default: $PLUMEFORGE_HOST or 127.0.0.1]")]
+        = None,
+        port: Annotated[int | None, typer.Option(
+            "--port", min=0, max=65535, help="API port [default: $PLUMEFORGE_PORT or 8000]")]
+        = None,
+        no_api: Annotated[bool, typer.Option("--no-api", help="do not serve the REST API")]
+        = False,
     ) -> None:
-        """Coordinator + in-process Zenoh router + local workers, on a SQLite file."""
+        """Coordinator + in-process Zenoh router + local workers + REST API, on a SQLite file.
+
+        The API is served on http://127.0.0.1:8000 (docs at /docs) unless --no-api."""
         from common.config import ConfigError, load_experiment
         from services.coordinator import Coordinator
         from services.store import open_store
@@ -125,6 +162,7 @@ def register(app: typer.Typer) -> None:
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
         endpoint = router or zenoh_endpoint
+        api = None if no_api else _start_api(coordinator, host, port, log_level)
         procs = start_worker_processes(endpoint, workers, prefix, log_level) if workers else []
         typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
@@ -149,6 +187,8 @@ def register(app: typer.Typer) -> None:
                     typer.echo(json.dumps(summary))
                 else:
                     typer.echo(describe_run(store, summary))
+            if api is not None:
+                api.stop()
             coordinator.close()
 
     from common.cli._app import bench_app

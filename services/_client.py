@@ -1,0 +1,201 @@
+"""The command-line client of the REST API (httpx): submit, runs, watch, best, validate, workers.
+
+Every command takes ``--url`` (default ``$PLUMEFORGE_URL`` or
+http://127.0.0.1:8000) and ``--token`` (default ``$PLUMEFORGE_API_TOKEN``).
+An error answer of the API is printed as the API words it (field, value,
+what is allowed) and exits 1.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from typing import Annotated, Any
+
+import typer
+
+__all__ = ["register_client", "sse_events"]
+
+UrlOpt = Annotated[str, typer.Option("--url", envvar="PLUMEFORGE_URL",
+                                     help="the API of a `plumeforge up`")]
+TokenOpt = Annotated[str | None, typer.Option("--token", envvar="PLUMEFORGE_API_TOKEN",
+                                              help="Bearer token for changes")]
+DEFAULT_URL = "http://127.0.0.1:8000"
+FINISHED = ("finished", "cancelled", "failed")
+
+
+def _client(url: str, token: str | None) -> Any:
+    import httpx
+
+    headers = {"Authorization": f"Bearer {token}"} if token else {}
+    return httpx.Client(base_url=url.rstrip("/"), headers=headers, timeout=30.0)
+
+
+def _call(url: str, token: str | None, method: str, path: str, **kw: Any) -> Any:
+    """One request; an error answer (or no server) ends the command with its message."""
+    import httpx
+
+    with _client(url, token) as c:
+        try:
+            r = c.request(method, path, **kw)
+        except httpx.TransportError as err:
+            typer.echo(f"cannot reach {url}: {err} (is `plumeforge up` running?)", err=True)
+            raise typer.Exit(1) from None
+    if r.status_code >= 400:
+        try:
+            problems = r.json()["detail"]
+            lines = [f"{'.'.join(map(str, p.get('loc', [])))} = {p.get('input')!r}: "
+                     f"{p.get('msg')}" for p in problems]
+        except (ValueError, KeyError, TypeError, AttributeError):
+            lines = [r.text]
+        typer.echo(f"error {r.status_code}: " + "\n  ".join(lines), err=True)
+        raise typer.Exit(1)
+    return r.json() if r.content else None
+
+
+def sse_events(url: str, run_id: str | None = None,
+               timeout_s: float | None = None) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(kind, data) of each event of GET /api/events, as they come; ("open", {}) first,
+    once the stream is subscribed."""
+    import httpx
+
+    params = {"run_id": run_id} if run_id else {}
+    with (httpx.Client(base_url=url.rstrip("/"), timeout=httpx.Timeout(timeout_s, connect=10))
+          as c, c.stream("GET", "/api/events", params=params) as r):
+        kind, data = "message", ""
+        for line in r.iter_lines():
+            if line.startswith(": connected"):
+                yield "open", {}
+            elif line.startswith("event:"):
+                kind = line[6:].strip()
+            elif line.startswith("data:"):
+                data += line[5:].strip()
+            elif not line and data:
+                yield kind, json.loads(data)
+                kind, data = "message", ""
+
+
+def _load_experiment_json(experiment: str) -> dict[str, Any]:
+    from common.config import ConfigError, load_experiment
+
+    try:
+        return load_experiment(experiment).model_dump(mode="json")
+    except ConfigError as err:
+        raise typer.BadParameter(str(err), param_hint="EXPERIMENT") from None
+
+
+def _print_validation(v: dict[str, Any]) -> None:
+    typer.echo(f"success rate {v['success_rate']:.1%} on {v['instances']} instance(s)"
+               + (f", median duration {v['median_duration_s']:.1f} s"
+                  if v.get("median_duration_s") is not None else ""))
+
+
+def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
+    """A progress bar over the run's generations until it ends; returns the final run."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    run_id, total = run["run_id"], run["generations"]
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[info]}")) as bar:
+        task = bar.add_task(f"run {run_id}", total=total, completed=run["generations_done"],
+                            info="")
+        for kind, data in sse_events(url, run_id):
+            if kind == "open":  # subscribed: whatever happened before is in the run now
+                run = _call(url, token, "GET", f"/api/runs/{run_id}")
+                bar.update(task, completed=run["generations_done"])
+                if run["status"] in FINISHED:
+                    break
+            elif kind == "generation":
+                rate = data["evaluations"] / max(data["seconds"], 1e-9)
+                bar.update(task, completed=data["generation"] + 1,
+                           info=f"best {data['best_fitness']:.4f}, {rate:,.0f} evaluations/s")
+            elif kind == "run_status" and data["status"] in FINISHED:
+                break
+    return run
+
+
+def register_client(app: typer.Typer) -> None:
+    @app.command()
+    def submit(experiment: Annotated[str, typer.Argument(help="bundled name or YAML path")],
+               url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+               watch: Annotated[bool, typer.Option("--watch", help="follow it to the end")]
+               = False) -> None:
+        """Submit an experiment to a running `plumeforge up`; prints the run id."""
+        run = _call(url, token, "POST", "/api/runs", json=_load_experiment_json(experiment))
+        typer.echo(run["run_id"])
+        if watch:
+            _watch(url, token, run)
+
+    @app.command()
+    def runs(url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+             status: Annotated[str | None, typer.Option("--status")] = None,
+             as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+        """List the runs of a `plumeforge up`."""
+        page = _call(url, token, "GET", "/api/runs",
+                     params={"status": status} if status else {})
+        if as_json:
+            typer.echo(json.dumps(page["runs"]))
+            return
+        for r in page["runs"]:
+            best = "" if r["best_fitness"] is None else f"  best {r['best_fitness']:.4f}"
+            typer.echo(f"{r['run_id']}  {r['name']:24s} {r['status']:9s} "
+                       f"{r['generations_done']}/{r['generations']}{best}")
+
+    @app.command()
+    def watch(run_id: Annotated[str, typer.Argument(metavar="RUN")],
+              url: UrlOpt = DEFAULT_URL, token: TokenOpt = None) -> None:
+        """Follow a run (progress by generation, best fitness, evaluations/s) until it ends."""
+        _watch(url, token, _call(url, token, "GET", f"/api/runs/{run_id}"))
+        run = _call(url, token, "GET", f"/api/runs/{run_id}")
+        typer.echo(f"run {run_id}: {run['status']}, {run['generations_done']} generation(s)")
+
+    @app.command()
+    def best(run_id: Annotated[str, typer.Argument(metavar="RUN")],
+             url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+             plain: Annotated[bool, typer.Option("--plain", help="with introns")] = False,
+             as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+        """The best controller of a run, rendered (introns removed unless --plain)."""
+        ind = _call(url, token, "GET", f"/api/runs/{run_id}/best")
+        if as_json:
+            typer.echo(json.dumps(ind))
+            return
+        typer.echo(f"# generation {ind['generation']}, index {ind['index']}, fitness "
+                   f"{ind['fitness']:.4f}")
+        typer.echo(ind["code"] if plain else ind["code_simplified"])
+
+    @app.command("validate")
+    def validate_run(run_id: Annotated[str, typer.Argument(metavar="RUN")],
+                     url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+                     instances: Annotated[int, typer.Option("--instances", min=1, max=1000)]
+                     = 30,
+                     as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+        """Validate a run's best on N instances (on the server) and print the outcome."""
+        job = _call(url, token, "POST", f"/api/runs/{run_id}/validations",
+                    json={"instances": instances})
+        while job["status"] == "running":
+            time.sleep(0.5)
+            job = _call(url, token, "GET",
+                        f"/api/runs/{run_id}/validations/{job['validation_id']}")
+        if job["status"] != "finished":
+            typer.echo(f"validation failed: {job['error']}", err=True)
+            raise typer.Exit(1)
+        if as_json:
+            typer.echo(json.dumps(job["result"]))
+        else:
+            _print_validation(job["result"])
+
+    @app.command()
+    def workers(url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+                as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+        """Workers of a `plumeforge up`: live and past, throughput, jobs in flight."""
+        out = _call(url, token, "GET", "/api/workers")
+        if as_json:
+            typer.echo(json.dumps(out))
+            return
+        for w in out["workers"]:
+            typer.echo(f"{w['worker_id']:24s} {w['host']:16s} {'live' if w['live'] else 'left'}"
+                       f"  {w['processes']} proc  {w['evaluations']} evals  "
+                       f"{w['throughput_evals_per_s']:.1f}/s  {w['jobs_in_flight']} in flight")
+        typer.echo(f"{out['live_processes']} live process(es), {out['jobs_pending']} job(s) "
+                   f"pending, {out['jobs_in_flight']} in flight")

@@ -1,0 +1,54 @@
+"""The app factory: settings and the coordinator come in, nothing is read at import time."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+
+from services.api._auth import install_security
+from services.api._catalog import Catalog
+from services.api._errors import install_error_handlers
+from services.api._events import EventHub
+from services.api._routes_misc import router as misc_router
+from services.api._routes_runs import router as runs_router
+from services.api._service import RunService
+from services.api._settings import Settings
+from services.api._validations import ValidationService
+from services.coordinator import Coordinator
+
+__all__ = ["create_app"]
+
+
+def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
+    """The REST API over `coordinator` (which lives in this process and owns the store)."""
+    runs = RunService(coordinator)
+    validations = ValidationService(runs, settings.validation_threads)
+    hub = EventHub(coordinator)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        hub.start()
+        try:
+            yield
+        finally:
+            hub.close()
+            validations.close()
+
+    app = FastAPI(title="plumeforge", version="1",
+                  description="Runs, results, workers and events of a plumeforge coordinator.",
+                  lifespan=lifespan)
+    app.state.settings = settings
+    app.state.coordinator = coordinator
+    app.state.runs = runs
+    app.state.validations = validations
+    app.state.catalog = Catalog(coordinator)
+    app.state.events = hub
+    app.state.started_at = time.time()
+    install_error_handlers(app)
+    install_security(app, settings)
+    app.include_router(runs_router)
+    app.include_router(misc_router)
+    return app

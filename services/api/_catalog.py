@@ -1,0 +1,71 @@
+"""Workers (live and past, from the store and the coordinator's snapshot) and environments."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from common.config import ConfigError, EnvironmentConfig, environment_names, load_environment
+from services.api._errors import NotFoundError
+from services.coordinator import Coordinator
+
+__all__ = ["Catalog"]
+
+
+class Catalog:
+    """Read-only views: workers and bundled environments (configs, plume maps, pictures)."""
+
+    def __init__(self, coordinator: Coordinator) -> None:
+        self.coordinator = coordinator
+
+    def workers(self, live_only: bool = False) -> dict[str, Any]:
+        snap = self.coordinator.snapshot()
+        in_flight = snap["dispatcher"]["in_flight_by_worker"]
+        rows = [{"worker_id": w.worker_id, "host": w.host, "processes": w.processes,
+                 "joined_at": w.joined_at, "left_at": w.left_at, "live": w.left_at is None,
+                 "evaluations": w.evaluations, "throughput_evals_per_s": w.throughput,
+                 "jobs_in_flight": int(in_flight.get(w.worker_id, 0))}
+                for w in self.coordinator.store.list_workers(live_only)]
+        d = snap["dispatcher"]
+        return {"workers": rows, "live_processes": self.coordinator.worker_processes(),
+                "jobs_pending": d["pending"], "jobs_in_flight": d["in_flight"],
+                "held_polls": d["held_polls"], "bad_messages": snap["bad_messages"]}
+
+    @staticmethod
+    def environment_names() -> list[str]:
+        return environment_names()
+
+    @staticmethod
+    def environment(name: str) -> EnvironmentConfig:
+        if name not in environment_names():
+            raise NotFoundError(f"unknown environment; allowed: {', '.join(environment_names())}",
+                           ["path", "name"], name)
+        try:
+            return load_environment(name)
+        except ConfigError as err:
+            raise NotFoundError(str(err), ["path", "name"], name) from None
+
+    def plume_map(self, name: str, seed: int, cell_m: float) -> dict[str, Any]:
+        """Time-averaged concentration (ng/m³) and detection frequency of instance `seed`."""
+        from common.sim import cached_instance, plume_maps
+
+        inst = cached_instance(self.environment(name), seed)
+        maps = plume_maps(inst.tape, inst.world, cell_m)
+        return {"environment": name, "seed": seed, "cell_m": maps.cell_m,
+                "shape": list(maps.mean_concentration.shape),
+                "mean_concentration": maps.mean_concentration.round(6).tolist(),
+                "detection_frequency": maps.detection_frequency.round(6).tolist(),
+                "sources": inst.tape.sources.tolist()}
+
+    def plume_png(self, name: str, seed: int) -> bytes:
+        from common.sim import cached_instance, plume_maps
+        from common.viz import plot_plume
+
+        config = self.environment(name)
+        inst = cached_instance(config, seed)
+        with tempfile.TemporaryDirectory() as tmp:
+            out = plot_plume(config, seed, plume_maps(inst.tape, inst.world),
+                             inst.tape.sources, Path(tmp) / "plume.png",
+                             title=f"{name}, instance {seed}")
+            return out.read_bytes()

@@ -1,0 +1,77 @@
+"""/api/workers, /api/environments, /api/events, /api/health, /api/version."""
+
+from __future__ import annotations
+
+import time
+from importlib.metadata import PackageNotFoundError, version
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Query, Request, Response
+from fastapi.responses import StreamingResponse
+
+from services.api._catalog import Catalog
+from services.api._events import EventHub
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api")
+
+
+def _catalog(request: Request) -> Catalog:
+    cat: Catalog = request.app.state.catalog
+    return cat
+
+
+@router.get("/health", tags=["meta"])
+def health(request: Request) -> dict[str, Any]:
+    started: float = request.app.state.started_at
+    return {"status": "ok", "uptime_s": time.time() - started,
+            "busy": request.app.state.coordinator.busy()}
+
+
+@router.get("/version", tags=["meta"])
+def api_version() -> dict[str, str]:
+    try:
+        v = version("plumeforge")
+    except PackageNotFoundError:  # a plain checkout
+        v = "unknown"
+    return {"plumeforge": v, "api": "1"}
+
+
+@router.get("/workers", tags=["workers"])
+def workers(request: Request, live: bool = False) -> dict[str, Any]:
+    """Workers live and past: processes, evaluations, throughput, jobs in flight."""
+    return _catalog(request).workers(live)
+
+
+@router.get("/environments", tags=["environments"])
+def environments(request: Request) -> list[str]:
+    return _catalog(request).environment_names()
+
+
+@router.get("/environments/{name}", tags=["environments"])
+def environment(request: Request, name: str) -> dict[str, Any]:
+    return _catalog(request).environment(name).model_dump(mode="json")
+
+
+@router.get("/environments/{name}/map", tags=["environments"])
+def plume_map(request: Request, name: str,
+              seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
+              cell_m: Annotated[float, Query(ge=0.1, le=10.0)] = 0.5) -> dict[str, Any]:
+    """Time-averaged concentration and detection-frequency maps of instance `seed`."""
+    return _catalog(request).plume_map(name, seed, cell_m)
+
+
+@router.get("/environments/{name}/plume.png", tags=["environments"],
+            responses={200: {"content": {"image/png": {}}}})
+def plume_png(request: Request, name: str,
+              seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0) -> Response:
+    return Response(_catalog(request).plume_png(name, seed), media_type="image/png")
+
+
+@router.get("/events", tags=["events"], responses={200: {"content": {"text/event-stream": {}}}})
+async def events(request: Request, run_id: str | None = None) -> StreamingResponse:
+    """Server-Sent Events: run_status, generation, worker_joined, worker_left."""
+    hub: EventHub = request.app.state.events
+    return StreamingResponse(hub.stream(run_id), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})

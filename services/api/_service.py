@@ -1,0 +1,176 @@
+"""The service layer between the routers and the coordinator (and the store it owns).
+
+Routers call these methods and turn what they return into JSON; they never
+touch the store or build SQL. Every refusal is an :class:`ApiError` with the
+field, the value and what is allowed: unknown ids are NotFoundError (404), wrong
+states ConflictError (409), bad input InvalidError (422).
+
+Deleting a run is a soft delete kept by this layer (the store has no delete,
+and the coordinator's store is append-only by design, see docs/api.md): a
+deleted run disappears from every endpoint until the process restarts.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+
+from common.config import ExperimentConfig
+from common.evolution import RunEngine, genome_of_payload
+from services.api._errors import ConflictError, InvalidError, NotFoundError
+from services.coordinator import Coordinator, CoordinatorError
+from services.store import (
+    RUN_STATUSES,
+    GenerationRecord,
+    IndividualRecord,
+    RunRecord,
+    TrajectoryRecord,
+)
+
+__all__ = ["FINISHED", "RunService"]
+
+FINISHED = ("finished", "cancelled", "failed")
+
+
+class RunService:
+    """Runs, generations, individuals and trajectories over one coordinator."""
+
+    def __init__(self, coordinator: Coordinator) -> None:
+        self.coordinator = coordinator
+        self.store = coordinator.store
+        self._deleted: set[str] = set()
+        self._lock = threading.Lock()
+        self._engines: dict[str, RunEngine] = {}
+
+    # -- runs ----------------------------------------------------------------------
+    def create_run(self, experiment: dict[str, Any], name: str | None = None) -> RunRecord:
+        try:
+            exp = ExperimentConfig.model_validate(experiment)
+        except ValidationError as err:
+            raise InvalidError.of_validation(err, ["body"]) from None
+        except ValueError as err:  # ConfigError from a validator reading a file
+            raise InvalidError(str(err), ["body"], None) from None
+        self._check_scenario(exp)
+        return self.store.get_run(self.coordinator.submit(exp, name=name))
+
+    @staticmethod
+    def _check_scenario(exp: ExperimentConfig) -> None:
+        """What only the bundled configs can tell: the environment exists, the start is its."""
+        from common.config import environment_names
+        from common.evolution import scenario_of
+
+        names = environment_names()
+        if exp.environment not in names:
+            raise InvalidError(f"unknown environment; allowed: {', '.join(names)}",
+                               ["body", "environment"], exp.environment)
+        try:
+            scenario_of(exp)
+        except ValueError as err:
+            loc: list[str | int] = ["body", "start"] if "start" in str(err) else ["body"]
+            raise InvalidError(str(err), loc, exp.start if len(loc) > 1 else None) from None
+
+    def list_runs(self, status: Any, offset: int, limit: int) -> tuple[int, list[RunRecord]]:
+        if status is not None and status not in RUN_STATUSES:
+            raise InvalidError(f"unknown status; allowed: {', '.join(RUN_STATUSES)}",
+                          ["query", "status"], status)
+        runs = [r for r in self.store.list_runs(status)
+                if r.run_id not in self._deleted]
+        return len(runs), runs[offset:offset + limit]
+
+    def get_run(self, run_id: str) -> RunRecord:
+        if run_id in self._deleted:
+            raise NotFoundError(f"unknown run {run_id!r}", ["path", "run_id"], run_id)
+        try:
+            return self.coordinator.run(run_id)
+        except CoordinatorError:
+            raise NotFoundError(f"unknown run {run_id!r}", ["path", "run_id"], run_id) from None
+
+    def control(self, run_id: str, action: str) -> RunRecord:
+        """pause, resume or cancel; a transition the run's state forbids is a ConflictError."""
+        run = self.get_run(run_id)
+        try:
+            getattr(self.coordinator, action)(run_id)
+        except CoordinatorError as err:
+            raise ConflictError(str(err), ["path", "run_id"], f"{run_id} ({run.status})") from None
+        return self.get_run(run_id)
+
+    def delete_run(self, run_id: str) -> None:
+        run = self.get_run(run_id)
+        if run.status not in FINISHED:
+            raise ConflictError(f"run {run_id} is {run.status}; only {', '.join(FINISHED)} runs "
+                           "can be deleted (cancel it first)", ["path", "run_id"], run.status)
+        with self._lock:
+            self._deleted.add(run_id)
+
+    # -- generations and individuals -------------------------------------------------
+    def generations(self, run_id: str, after: int = -1) -> list[GenerationRecord]:
+        self.get_run(run_id)
+        return self.store.list_generations(run_id, since=after + 1)
+
+    def engine(self, run: RunRecord) -> RunEngine:
+        with self._lock:
+            if run.run_id not in self._engines:
+                self._engines[run.run_id] = RunEngine(
+                    ExperimentConfig.model_validate(run.experiment))
+            return self._engines[run.run_id]
+
+    def individuals(self, run_id: str, generation: int) -> list[IndividualRecord]:
+        run = self.get_run(run_id)
+        if not 0 <= generation < run.generations_done:
+            raise NotFoundError(f"run {run_id} has no committed generation {generation} "
+                           f"(committed: 0..{run.generations_done - 1})",
+                           ["path", "generation"], generation)
+        return self.store.list_individuals(run_id, generation)
+
+    def individual(self, run_id: str, generation: int, index: int) -> IndividualRecord:
+        found = [i for i in self.individuals(run_id, generation) if i.index == index]
+        if not found:
+            raise NotFoundError(f"generation {generation} has no individual {index}",
+                           ["path", "index"], index)
+        return found[0]
+
+    def best_of_generation(self, run_id: str, generation: int) -> IndividualRecord:
+        inds = self.individuals(run_id, generation)
+        return inds[int(np.argmin([i.fitness for i in inds]))]
+
+    def best_of_run(self, run_id: str) -> IndividualRecord:
+        gens = self.generations(run_id)
+        if not gens:
+            raise NotFoundError(f"run {run_id} has no committed generation yet",
+                           ["path", "run_id"], run_id)
+        best = min(gens, key=lambda g: g.best_fitness)
+        return self.best_of_generation(run_id, best.generation)
+
+    def describe(self, run_id: str, ind: IndividualRecord) -> dict[str, Any]:
+        """An individual as JSON: genome, pseudo-code (plain and simplified), fitness, metrics."""
+        engine = self.engine(self.get_run(run_id))
+        code = engine.describe(ind.payload)
+        simplified = code
+        if "sym" in ind.payload:
+            from common.gp import render, simplify
+
+            simplified = render(engine.pset, simplify(engine.pset, genome_of_payload(
+                engine.pset, ind.payload)))
+        return {"run_id": ind.run_id, "generation": ind.generation, "index": ind.index,
+                "fitness": ind.fitness, "size": engine.size(ind.payload),
+                "genome": ind.payload, "code": code, "code_simplified": simplified,
+                "metrics": ind.metrics}
+
+    # -- trajectories ----------------------------------------------------------------
+    def trajectories(self, run_id: str, generation: int | None = None,
+                     kind: str | None = None) -> list[TrajectoryRecord]:
+        self.get_run(run_id)
+        if kind is not None and kind not in ("best", "validation"):
+            raise InvalidError("unknown kind; allowed: best, validation", ["query", "kind"], kind)
+        return self.store.list_trajectories(run_id, generation, kind)
+
+    def trajectory(self, run_id: str, kind: str, generation: int,
+                   index: int) -> TrajectoryRecord:
+        for t in self.trajectories(run_id, generation, kind):
+            if t.index == index:
+                return t
+        raise NotFoundError(f"run {run_id} has no {kind} trajectory {index} in generation "
+                       f"{generation}", ["path", "index"], index)

@@ -1,0 +1,26 @@
+"""The API's settings (pydantic-settings, env vars ``PLUMEFORGE_*``), built by the caller."""
+
+from __future__ import annotations
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["Settings"]
+
+
+class Settings(BaseSettings):
+    """Where the API listens and who may change things.
+
+    Built in ``main()`` (``plumeforge up``) or by a test and passed to
+    :func:`services.api.create_app`, never read at import time.
+    """
+
+    model_config = SettingsConfigDict(env_prefix="PLUMEFORGE_", extra="ignore")
+
+    host: str = Field("127.0.0.1", description="bind address (loopback unless told)")
+    port: int = Field(8000, ge=0, le=65535)
+    api_token: str | None = Field(None, description="Bearer token required by POST/PUT/"
+                                  "PATCH/DELETE when set")
+    cors_origins: list[str] = Field(default_factory=list,
+                                    description="origins allowed by CORS (none by default)")
+    validation_threads: int = Field(2, ge=1, le=64, description="concurrent validations")

@@ -1,0 +1,54 @@
+"""The CLI client (submit, runs, watch, best, validate, workers) against the real stack."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+from typing import Any
+
+from tests.api.stack import Stack, write_yaml
+from tests.services.procs import PLUMEFORGE
+
+
+def _cli(stack: Stack, *args: str, ok: bool = True) -> subprocess.CompletedProcess[str]:
+    proc = subprocess.run([*PLUMEFORGE, *args], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PLUMEFORGE_URL": stack.url})
+    if ok:
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+def test_submit_watch_best_validate(stack: Stack, tmp_path: Path) -> None:
+    path = write_yaml(tmp_path, name="from_cli", seed=11)
+    rid = _cli(stack, "submit", str(path)).stdout.strip().splitlines()[-1]
+    watched = _cli(stack, "watch", rid)
+    assert f"run {rid}: finished, 3 generation(s)" in watched.stdout
+    listed = json.loads(_cli(stack, "runs", "--json").stdout)
+    assert {"run_id": rid, "status": "finished"}.items() <= next(
+        r for r in listed if r["run_id"] == rid).items()
+    assert rid in _cli(stack, "runs", "--status", "finished").stdout
+    best = _cli(stack, "best", rid)
+    assert best.stdout.startswith("# generation ") and "\n1 " in best.stdout
+    best_json: dict[str, Any] = json.loads(_cli(stack, "best", rid, "--json").stdout)
+    assert f"fitness {best_json['fitness']:.4f}" in best.stdout
+    result = json.loads(_cli(stack, "validate", rid, "--instances", "3",
+                             "--json").stdout.splitlines()[-1])
+    assert result["instances"] == 3 and 0.0 <= result["success_rate"] <= 1.0
+    text = _cli(stack, "validate", rid, "--instances", "3").stdout
+    assert f"success rate {result['success_rate']:.1%} on 3 instance(s)" in text
+
+
+def test_workers_and_errors(stack: Stack, tmp_path: Path) -> None:
+    out = json.loads(_cli(stack, "workers", "--json").stdout)
+    assert out["live_processes"] == 1
+    assert "1 live process(es)" in _cli(stack, "workers").stdout
+    missing = _cli(stack, "best", "nope", ok=False)
+    assert missing.returncode == 1 and "error 404" in missing.stderr
+    assert "run_id" in missing.stderr
+    bad = _cli(stack, "submit", str(write_yaml(tmp_path, population=2)), ok=False)
+    assert bad.returncode != 0 and "population" in bad.stderr
+    nobody = subprocess.run([*PLUMEFORGE, "runs", "--url", "http://127.0.0.1:9"],
+                            capture_output=True, text=True, timeout=60)
+    assert nobody.returncode == 1 and "cannot reach" in nobody.stderr

@@ -1,0 +1,83 @@
+"""Validations, workers and environments over the real stack."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import httpx
+
+from tests.api.stack import Stack
+
+
+def _finish(client: httpx.Client, rid: str, job: dict[str, Any]) -> dict[str, Any]:
+    end = time.time() + 120
+    while job["status"] == "running":
+        assert time.time() < end
+        time.sleep(0.2)
+        job = client.get(f"/api/runs/{rid}/validations/{job['validation_id']}").json()
+    assert job["status"] == "finished", job
+    return job
+
+
+def test_validation_of_best_and_of_posted_text_agree(client: httpx.Client,
+                                                     finished_run: dict[str, Any]) -> None:
+    rid = finished_run["run_id"]
+    r = client.post(f"/api/runs/{rid}/validations", json={"instances": 4})
+    assert r.status_code == 202 and r.json()["status"] == "running"
+    by_best = _finish(client, rid, r.json())["result"]
+    assert by_best["instances"] == 4 and len(by_best["episodes"]) == 4
+    assert by_best["success_rate"] == sum(e["success"] for e in by_best["episodes"]) / 4
+    code = client.get(f"/api/runs/{rid}/best").json()["code_simplified"]
+    r = client.post(f"/api/runs/{rid}/validations", json={"instances": 4, "controller": code})
+    assert r.status_code == 202, r.text
+    by_text = _finish(client, rid, r.json())["result"]
+    assert by_text["episodes"] == by_best["episodes"]  # same controller, same instances
+    listed = client.get(f"/api/runs/{rid}/validations").json()
+    assert len(listed["stored"]) == 1 and listed["stored"][0]["instances"] == 3
+    assert {j["validation_id"] for j in listed["requested"]} >= {r.json()["validation_id"]}
+
+
+def test_validation_input_errors(client: httpx.Client, finished_run: dict[str, Any]) -> None:
+    rid = finished_run["run_id"]
+    r = client.post(f"/api/runs/{rid}/validations",
+                    json={"controller": "1 flyToTheMoon()", "instances": 2})
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["body", "controller"]
+    r = client.post(f"/api/runs/{rid}/validations", json={"instances": 0})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "instances"
+    r = client.post(f"/api/runs/{rid}/validations", json={"instances": 2, "colour": "red"})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "colour"
+    assert client.post("/api/runs/nope/validations", json={}).status_code == 404
+
+
+def test_workers_live_with_throughput(client: httpx.Client, finished_run: dict[str, Any]) -> None:
+    out = client.get("/api/workers").json()
+    live = [w for w in out["workers"] if w["live"]]
+    assert out["live_processes"] == len(live) == 1  # --workers 1
+    assert live[0]["evaluations"] > 0  # the finished run's evaluations
+    assert out["jobs_in_flight"] == sum(w["jobs_in_flight"] for w in out["workers"])
+    assert client.get("/api/workers", params={"live": True}).json()["workers"] == live
+
+
+def test_environments_config_map_and_picture(client: httpx.Client) -> None:
+    names = client.get("/api/environments").json()
+    assert "stable" in names
+    config = client.get("/api/environments/stable").json()
+    assert config["name"] == "stable" and config["arena"]["width_m"] > 0
+    m = client.get("/api/environments/stable/map", params={"seed": 1, "cell_m": 2.0}).json()
+    ny, nx = m["shape"]
+    assert nx == round(config["arena"]["width_m"] / 2.0) and len(m["mean_concentration"]) == ny
+    assert 0.0 <= min(map(min, m["detection_frequency"])) <= max(
+        map(max, m["detection_frequency"])) <= 1.0
+    png = client.get("/api/environments/stable/plume.png", params={"seed": 1})
+    assert png.headers["content-type"] == "image/png" and png.content[:4] == b"\x89PNG"
+    assert client.get("/api/environments/stable/map", params={"cell_m": 0}).status_code == 422
+
+
+def test_health_version_and_docs(stack: Stack, client: httpx.Client) -> None:
+    assert client.get("/api/health").json()["status"] == "ok"
+    assert client.get("/api/version").json()["plumeforge"]
+    spec = client.get("/openapi.json").json()
+    assert {"/api/runs", "/api/events", "/api/workers"} <= set(spec["paths"])
+    assert "swagger" in client.get("/docs").text.lower()

@@ -1,0 +1,62 @@
+"""Token on mutating requests, loopback bind by default, CORS closed by default."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.api.stack import Stack, experiment, running_stack
+
+TOKEN = "s3cret-token"
+
+
+@pytest.fixture(scope="module")
+def guarded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
+    with running_stack(tmp_path_factory.mktemp("guarded"),
+                       env={"PLUMEFORGE_API_TOKEN": TOKEN}, workers=0) as s:
+        yield s
+
+
+def test_mutations_need_the_token(guarded: Stack) -> None:
+    with guarded.client() as anonymous, guarded.client(TOKEN) as owner, \
+            guarded.client("wrong") as stranger:
+        for c in (anonymous, stranger):
+            r = c.post("/api/runs", json=experiment())
+            assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
+            assert r.json()["detail"][0]["loc"] == ["header", "Authorization"]
+            assert c.delete("/api/runs/whatever").status_code == 401
+        assert anonymous.get("/api/runs").json()["total"] == 0  # reads stay open
+        r = owner.post("/api/runs", json=experiment(name="guarded"))
+        assert r.status_code == 201, r.text
+        rid = r.json()["run_id"]
+        assert anonymous.post(f"/api/runs/{rid}/cancel").status_code == 401
+        assert owner.post(f"/api/runs/{rid}/cancel").json()["status"] == "cancelled"
+        assert anonymous.get("/api/runs").json()["total"] == 1
+
+
+def _listening(port: int) -> set[str]:
+    """Local addresses of the LISTEN sockets on `port` (from /proc/net/tcp and tcp6)."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:
+                found.add(address)
+    return found
+
+
+def test_default_bind_is_loopback(stack: Stack) -> None:
+    addresses = _listening(stack.port)
+    assert addresses == {"0100007F"}, addresses  # 127.0.0.1 only, no 0.0.0.0, no ::
+
+
+def test_cors_is_closed_by_default(client: httpx.Client) -> None:
+    r = client.get("/api/runs", headers={"Origin": "http://evil.example"})
+    assert "access-control-allow-origin" not in r.headers
+    pre = client.options("/api/runs", headers={"Origin": "http://evil.example",
+                                               "Access-Control-Request-Method": "POST"})
+    assert "access-control-allow-origin" not in pre.headers
