@@ -5,9 +5,8 @@ touch the store or build SQL. Every refusal is an :class:`ApiError` with the
 field, the value and what is allowed: unknown ids are NotFoundError (404), wrong
 states ConflictError (409), bad input InvalidError (422).
 
-Deleting a run is a soft delete kept by this layer (the store has no delete,
-and the coordinator's store is append-only by design, see docs/api.md): a
-deleted run disappears from every endpoint until the process restarts.
+Deleting a run removes it and its history from the store (``Store.delete_run``),
+allowed only once the run is over, so no run loop still writes to it.
 """
 
 from __future__ import annotations
@@ -27,6 +26,7 @@ from services.store import (
     GenerationRecord,
     IndividualRecord,
     RunRecord,
+    StoreError,
     TrajectoryRecord,
 )
 
@@ -41,7 +41,6 @@ class RunService:
     def __init__(self, coordinator: Coordinator) -> None:
         self.coordinator = coordinator
         self.store = coordinator.store
-        self._deleted: set[str] = set()
         self._lock = threading.Lock()
         self._engines: dict[str, RunEngine] = {}
 
@@ -76,13 +75,10 @@ class RunService:
         if status is not None and status not in RUN_STATUSES:
             raise InvalidError(f"unknown status; allowed: {', '.join(RUN_STATUSES)}",
                           ["query", "status"], status)
-        runs = [r for r in self.store.list_runs(status)
-                if r.run_id not in self._deleted]
+        runs = self.store.list_runs(status)
         return len(runs), runs[offset:offset + limit]
 
     def get_run(self, run_id: str) -> RunRecord:
-        if run_id in self._deleted:
-            raise NotFoundError(f"unknown run {run_id!r}", ["path", "run_id"], run_id)
         try:
             return self.coordinator.run(run_id)
         except CoordinatorError:
@@ -103,7 +99,11 @@ class RunService:
             raise ConflictError(f"run {run_id} is {run.status}; only {', '.join(FINISHED)} runs "
                            "can be deleted (cancel it first)", ["path", "run_id"], run.status)
         with self._lock:
-            self._deleted.add(run_id)
+            self._engines.pop(run_id, None)
+        try:
+            self.store.delete_run(run_id)
+        except StoreError:  # deleted by a concurrent request
+            raise NotFoundError(f"unknown run {run_id!r}", ["path", "run_id"], run_id) from None
 
     # -- generations and individuals -------------------------------------------------
     def generations(self, run_id: str, after: int = -1) -> list[GenerationRecord]:

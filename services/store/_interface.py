@@ -142,6 +142,11 @@ class Store(abc.ABC):
     def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
         """Change a run's status (and message); updates updated_at."""
 
+    @abc.abstractmethod
+    def delete_run(self, run_id: str) -> None:
+        """Remove a run and everything of it (generations, individuals, trajectories,
+        validations, jobs) in one transaction; StoreError if unknown. Workers stay."""
+
     # generations ------------------------------------------------------------------
     @abc.abstractmethod
     def commit_generation(self, generation: GenerationRecord,

@@ -116,6 +116,20 @@ class MemoryStore(Store):
             self._runs[run_id] = dataclasses.replace(run, status=status, message=message,
                                                      updated_at=time.time())
 
+    def delete_run(self, run_id: str) -> None:
+        with self._lock:
+            self._run(run_id)
+            del self._runs[run_id]
+            self._generations.pop(run_id, None)
+            for ikey in [k for k in self._individuals if k[0] == run_id]:
+                del self._individuals[ikey]
+            for tkey in [k for k in self._trajectories if k[0] == run_id]:
+                del self._trajectories[tkey]
+            for vkey in [k for k in self._validations if k[0] == run_id]:
+                del self._validations[vkey]
+            for job_id in [j for j, rec in self._jobs.items() if rec.run_id == run_id]:
+                del self._jobs[job_id]
+
     # generations ------------------------------------------------------------------
     def commit_generation(self, generation: GenerationRecord,
                           individuals: list[IndividualRecord], engine_state: bytes,

@@ -146,6 +146,17 @@ class SQLAlchemyStore(Store):
             if cast(CursorResult[Any], res).rowcount != 1:
                 raise StoreError(f"unknown run {run_id}")
 
+    def delete_run(self, run_id: str) -> None:
+        with self._write() as s:
+            if s.get(RunRow, run_id) is None:
+                raise StoreError(f"unknown run {run_id}")
+            # explicit, child tables first: no reliance on ON DELETE CASCADE being enforced
+            for row in (IndividualRow, GenerationRow, TrajectoryRow, ValidationRow, JobRow):
+                s.execute(delete(row).where(row.run_id == run_id)
+                          .execution_options(synchronize_session=False))
+            s.execute(delete(RunRow).where(RunRow.run_id == run_id)
+                      .execution_options(synchronize_session=False))
+
     # generations ------------------------------------------------------------------
     def commit_generation(self, generation: GenerationRecord,
                           individuals: list[IndividualRecord], engine_state: bytes,

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import sqlite3
 import time
 import zlib
+from pathlib import Path
 from typing import Any
 
 import httpx
 import numpy as np
 
-from tests.api.stack import experiment, wait_run
+from tests.api.stack import Stack, experiment, wait_run
 
 
 def test_create_returns_201_and_the_run(client: httpx.Client) -> None:
@@ -116,7 +118,13 @@ def test_bad_bodies_are_422_naming_field_value_and_rule(client: httpx.Client) ->
     assert client.get("/api/runs", params={"limit": 0}).status_code == 422
 
 
-def test_pause_resume_cancel_delete_and_409s(client: httpx.Client,
+def _rows(db: Path, table: str, run_id: str) -> int:
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+        return int(con.execute(f"SELECT COUNT(*) FROM {table} WHERE run_id = ?",
+                               (run_id,)).fetchone()[0])
+
+
+def test_pause_resume_cancel_delete_and_409s(stack: Stack, client: httpx.Client,
                                              finished_run: dict[str, Any]) -> None:
     long = client.post("/api/runs", json=experiment(name="long", generations=400)).json()
     rid = long["run_id"]
@@ -141,6 +149,11 @@ def test_pause_resume_cancel_delete_and_409s(client: httpx.Client,
     fin = finished_run["run_id"]
     assert client.post(f"/api/runs/{fin}/pause").status_code == 409
     assert client.post(f"/api/runs/{fin}/cancel").status_code == 409
+    assert _rows(stack.db, "generations", rid) >= 1
     assert client.delete(f"/api/runs/{rid}").status_code == 204
     assert client.get(f"/api/runs/{rid}").status_code == 404
+    assert client.get(f"/api/runs/{rid}/generations").status_code == 404
+    assert client.delete(f"/api/runs/{rid}").status_code == 404
+    assert _rows(stack.db, "runs", rid) == _rows(stack.db, "generations", rid) == 0
+    assert _rows(stack.db, "individuals", rid) == 0
     assert rid not in [r["run_id"] for r in client.get("/api/runs").json()["runs"]]

@@ -322,3 +322,29 @@ def test_concurrent_writers_in_one_process(store: Store) -> None:
         assert store.get_run(run_id).generations_done == 5
         assert len(store.list_individuals(run_id, 4)) == 20
         assert len(store.list_jobs(run_id)) == 5
+
+
+def test_delete_run_removes_it_and_only_it(store: Store) -> None:
+    for run_id in ("r1", "r2"):
+        store.create_run(rec.run(run_id))
+        rec.commit(store, run_id, 0)
+        store.add_trajectories([rec.trajectory(run_id, 0)[0]])
+        store.add_validation(ValidationRecord(run_id, 0, {"success_rate": 0.5}, 4.0))
+    store.upsert_jobs([_job("j1", 0)])  # a job of r1
+    store.upsert_worker(WorkerRecord("w1", "host", 2, 1.0, None, 10, 1.5))
+    kept = (store.get_run("r2"), store.list_generations("r2"), store.list_individuals("r2", 0),
+            store.list_trajectories("r2"), store.list_validations("r2"))
+    store.delete_run("r1")
+    with pytest.raises(StoreError, match="unknown run"):
+        store.get_run("r1")
+    assert [r.run_id for r in store.list_runs()] == ["r2"]
+    assert store.list_generations("r1") == [] and store.list_individuals("r1", 0) == []
+    assert store.list_trajectories("r1") == [] and store.list_validations("r1") == []
+    assert store.list_jobs("r1") == []
+    assert (store.get_run("r2"), store.list_generations("r2"), store.list_individuals("r2", 0),
+            store.list_trajectories("r2"), store.list_validations("r2")) == kept
+    assert [w.worker_id for w in store.list_workers()] == ["w1"]
+    with pytest.raises(StoreError, match="unknown run"):
+        store.delete_run("r1")
+    store.create_run(rec.run("r1"))  # the id is free again, with a fresh history
+    rec.commit(store, "r1", 0)
