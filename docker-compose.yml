@@ -21,14 +21,20 @@ services:
   coordinator:
     <<: *image
     command: ["up", "--workers", "0", "--zenoh", "tcp/0.0.0.0:7447",
-              "--db", "/data/plumeforge.db", "--log-level", "INFO"]
+              "--db", "/data/plumeforge.db", "--log-level", "INFO",
+              "--host", "0.0.0.0", "--port", "8000"]
+    environment:
+      # When set, POST/PUT/PATCH/DELETE on the API need "Authorization: Bearer <token>"
+      # (docs/api.md). Set it before publishing 8000 beyond this host.
+      PLUMEFORGE_API_TOKEN: ${PLUMEFORGE_API_TOKEN:-}
     ports:
       # Zenoh: workers connect here. To expose it on one interface only,
       # write "192.0.2.10:7447:7447".
       - "7447:7447"
-      # REST API and dashboard: `plumeforge up --port 8000` (added by the REST
-      # issue; until then nothing listens on it).
-      - "8000:8000"
+      # REST API (docs/api.md): the container listens on all its interfaces,
+      # the host publishes it on loopback only. Write "8000:8000" to expose
+      # it, with PLUMEFORGE_API_TOKEN set.
+      - "127.0.0.1:8000:8000"
     volumes:
       - plumeforge-data:/data  # plumeforge.db and its -wal/-shm files
     # SIGTERM: the coordinator closes; an uncommitted generation is redone on restart.
