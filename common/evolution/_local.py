@@ -92,6 +92,7 @@ class GenerationStats:
     best_size: int
     evaluations: int
     seconds: float
+    diversity: float  # distinct genotypes / population size (1: all different)
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -103,8 +104,9 @@ def generation_stats(engine: RunEngine, state: Any, generation: int, evaluations
     payloads, f = engine.population(state)
     sizes = np.array([engine.size(p) for p in payloads])
     best = int(np.argmin(f))
+    distinct = len({repr(p) for p in payloads}) / len(payloads)
     return GenerationStats(generation, float(f[best]), float(np.mean(f)), float(np.median(f)),
-                           float(sizes.mean()), int(sizes[best]), evaluations, seconds)
+                           float(sizes.mean()), int(sizes[best]), evaluations, seconds, distinct)
 
 
 def population_sha256(engine: RunEngine, state: Any) -> str:

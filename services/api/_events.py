@@ -28,6 +28,7 @@ import time
 from collections.abc import AsyncIterator
 from typing import Any
 
+from services.api._schemas import clean
 from services.coordinator import Coordinator
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
@@ -73,7 +74,8 @@ class EventHub:
             except queue.Empty:
                 continue
             if kind in STREAMED_KINDS:
-                self._broadcast((next(self._ids), kind, {**data, "emitted_at": time.time()}))
+                self._broadcast((next(self._ids), kind,
+                                 clean({**data, "emitted_at": time.time()})))
 
     def _broadcast(self, event: Event | None) -> None:
         with self._lock:

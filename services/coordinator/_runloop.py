@@ -9,6 +9,7 @@ with the same seeds, hence the same numbers).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import threading
@@ -193,9 +194,10 @@ class RunLoop(threading.Thread):
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
-                                  {})
+                                  {"diversity": stats.diversity})
         self.store.commit_generation(record, individuals, engine.dumps(state), trajectories)
-        self.on_event("generation", {"run_id": self.run_id, **stats.to_dict()})
+        # the event carries the stored row, so a live client and GET .../generations agree
+        self.on_event("generation", dataclasses.asdict(record))
 
     def _stopped(self) -> None:
         if self.stop_reason == "shutdown":  # the coordinator stops: the run stays "running"
