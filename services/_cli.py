@@ -99,8 +99,9 @@ def _start_api(coordinator: Any, host: str | None, port: int | None, log_level: 
         typer.echo(f"warning: {err}; serving no API (use --port)", err=True)
         return None
     shown = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
-    typer.echo(f"API on http://{shown}:{server.port}/docs"
-               f"{' (token required for changes)' if settings.api_token else ''}", err=True)
+    base = f"http://{shown}:{server.port}"
+    typer.echo(f"Dashboard on {base}/  (API docs on {base}/docs"
+               f"{', token required for changes' if settings.api_token else ''})", err=True)
     return server
 
 
@@ -144,7 +145,8 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Coordinator + in-process Zenoh router + local workers + REST API, on a SQLite file.
 
-        The API is served on http://127.0.0.1:8000 (docs at /docs) unless --no-api."""
+        The dashboard and API are served on http://127.0.0.1:8000 (API docs at /docs)
+        unless --no-api."""
         from common.config import ConfigError, load_experiment
         from services.coordinator import Coordinator
         from services.store import open_store

@@ -5,8 +5,10 @@ from __future__ import annotations
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 
 from fastapi import FastAPI
+from fastapi.staticfiles import StaticFiles
 
 from services.api._auth import install_security
 from services.api._catalog import Catalog
@@ -19,7 +21,9 @@ from services.api._settings import Settings
 from services.api._validations import ValidationService
 from services.coordinator import Coordinator
 
-__all__ = ["create_app"]
+__all__ = ["DASHBOARD_DIR", "create_app"]
+
+DASHBOARD_DIR = Path(__file__).parent / "dashboard"  # the static dashboard, served at /
 
 
 def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
@@ -51,4 +55,6 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     install_security(app, settings)
     app.include_router(runs_router)
     app.include_router(misc_router)
+    # last: every path the API routes do not take is a dashboard file
+    app.mount("/", StaticFiles(directory=DASHBOARD_DIR, html=True), name="dashboard")
     return app

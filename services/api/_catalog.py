@@ -6,7 +6,16 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from common.config import ConfigError, EnvironmentConfig, environment_names, load_environment
+import numpy as np
+
+from common.config import (
+    ConfigError,
+    EnvironmentConfig,
+    configs_dir,
+    environment_names,
+    load_environment,
+    load_experiment,
+)
 from services.api._errors import NotFoundError
 from services.coordinator import Coordinator
 
@@ -14,7 +23,8 @@ __all__ = ["Catalog"]
 
 
 class Catalog:
-    """Read-only views: workers and bundled environments (configs, plume maps, pictures)."""
+    """Read-only views: workers, bundled experiments (the templates a run starts from) and
+    bundled environments (configs, plume maps, filament tracks, pictures)."""
 
     def __init__(self, coordinator: Coordinator) -> None:
         self.coordinator = coordinator
@@ -69,3 +79,41 @@ class Catalog:
                              inst.tape.sources, Path(tmp) / "plume.png",
                              title=f"{name}, instance {seed}")
             return out.read_bytes()
+
+    @staticmethod
+    def experiment_names() -> list[str]:
+        return sorted(p.stem for p in configs_dir("experiments").glob("*.yaml"))
+
+    def experiments(self) -> list[dict[str, Any]]:
+        """Every bundled experiment with what a list needs to tell them apart."""
+        out = []
+        for name in self.experiment_names():
+            exp = self.experiment(name)
+            out.append({"name": name, "description": exp.description,
+                        "method": exp.method, "algorithm": exp.algorithm,
+                        "environment": exp.environment, "start": exp.start,
+                        "robots": exp.robots, "population": exp.population,
+                        "generations": exp.generations})
+        return out
+
+    def experiment(self, name: str) -> Any:
+        if name not in self.experiment_names():
+            raise NotFoundError(f"unknown experiment; allowed: {', '.join(self.experiment_names())}",
+                                ["path", "name"], name)
+        return load_experiment(name)
+
+    def filaments(self, name: str, seed: int, stride: int) -> dict[str, Any]:
+        """The live filaments of instance `seed` every `stride` frames: frame k's are
+        ``x/y/r[offsets[k]:offsets[k+1]]`` (m, rounded to 1 mm), frame index ``k·stride``."""
+        from common.sim import cached_instance
+
+        tape = cached_instance(self.environment(name), seed).tape
+        frames = range(0, len(tape.offsets) - 1, stride)
+        idx = [np.arange(tape.offsets[f], tape.offsets[f + 1]) for f in frames]
+        counts = np.array([len(i) for i in idx], dtype=np.int64)
+        take = np.concatenate(idx) if idx else np.zeros(0, dtype=np.int64)
+        return {"environment": name, "seed": seed, "dt_s": tape.dt_s, "stride": stride,
+                "frames": len(frames),
+                "offsets": np.concatenate([[0], np.cumsum(counts)]).tolist(),
+                "x": tape.fil_x[take].round(3).tolist(), "y": tape.fil_y[take].round(3).tolist(),
+                "r": tape.fil_r[take].round(3).tolist()}

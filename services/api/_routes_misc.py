@@ -1,4 +1,5 @@
-"""/api/workers, /api/environments, /api/events, /api/health, /api/version."""
+"""/api/workers, /api/experiments, /api/environments, /api/events, /api/health,
+/api/version."""
 
 from __future__ import annotations
 
@@ -44,6 +45,19 @@ def workers(request: Request, live: bool = False) -> dict[str, Any]:
     return _catalog(request).workers(live)
 
 
+@router.get("/experiments", tags=["experiments"])
+def experiments(request: Request) -> list[dict[str, Any]]:
+    """The bundled experiment templates (configs/experiments): a run starts from one."""
+    return _catalog(request).experiments()
+
+
+@router.get("/experiments/{name}", tags=["experiments"])
+def experiment(request: Request, name: str) -> dict[str, Any]:
+    """One template as the JSON that POST /api/runs takes."""
+    exp = _catalog(request).experiment(name)
+    return dict(exp.model_dump(mode="json", exclude_none=True))
+
+
 @router.get("/environments", tags=["environments"])
 def environments(request: Request) -> list[str]:
     return _catalog(request).environment_names()
@@ -60,6 +74,15 @@ def plume_map(request: Request, name: str,
               cell_m: Annotated[float, Query(ge=0.1, le=10.0)] = 0.5) -> dict[str, Any]:
     """Time-averaged concentration and detection-frequency maps of instance `seed`."""
     return _catalog(request).plume_map(name, seed, cell_m)
+
+
+@router.get("/environments/{name}/filaments", tags=["environments"])
+def filaments(request: Request, name: str,
+              seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
+              stride: Annotated[int, Query(ge=1, le=100, description="every stride-th frame")]
+              = 1) -> dict[str, Any]:
+    """Positions and radii of the live filaments of instance `seed`, frame by frame."""
+    return _catalog(request).filaments(name, seed, stride)
 
 
 @router.get("/environments/{name}/plume.png", tags=["environments"],

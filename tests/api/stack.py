@@ -25,6 +25,7 @@ SMALL = {"name": "small", "algorithm": "g1", "environment": "stable", "start": "
 class Stack:
     url: str
     port: int
+    zenoh: str  # the coordinator's Zenoh endpoint, for extra workers
     db: Path
     log: Path
     proc: subprocess.Popen[bytes]
@@ -42,15 +43,16 @@ def running_stack(tmp: Path, env: dict[str, str] | None = None,
                   workers: int = 1) -> Iterator[Stack]:
     """`plumeforge up` on free ports; waits for /api/health; SIGTERM at the end."""
     port = free_port()
+    zenoh = f"tcp/127.0.0.1:{free_port()}"
     log = tmp / "up"
     out = open(log.with_suffix(".out"), "wb")  # noqa: SIM115 - closed with the process
     err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
     proc = subprocess.Popen([*PLUMEFORGE, "up", "--workers", str(workers), "--db",
-                             str(tmp / "api.db"), "--zenoh", f"tcp/127.0.0.1:{free_port()}",
+                             str(tmp / "api.db"), "--zenoh", zenoh,
                              "--port", str(port), "--log-level", "WARNING"],
                             stdout=out, stderr=err, start_new_session=True,
                             env={**os.environ, **(env or {})})
-    stack = Stack(f"http://127.0.0.1:{port}", port, tmp / "api.db", log, proc)
+    stack = Stack(f"http://127.0.0.1:{port}", port, zenoh, tmp / "api.db", log, proc)
     try:
         end = time.time() + 120
         while True:
