@@ -1,10 +1,15 @@
 # plumeforge — the two entry points of the README.
 #   make run    set up .venv/ and run the main job: the embedded stack (SQLite,
 #               in-process Zenoh router, local workers) evolving configs/experiments/quick.yaml
-#   make test   set up .venv/ and run the whole test suite (what CI runs)
+#   make test   set up .venv/ (and Debian's chromium for the browser tests) and run the
+#               whole test suite (what CI runs)
 PY ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
+
+CHROMIUM ?= /usr/bin/chromium
+# the browser tests drive Debian's chromium; apt needs root (sudo when not root)
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: run test lint setup clean
 
@@ -19,7 +24,13 @@ setup: $(STAMP)
 run: $(STAMP)
 	$(VENV)/bin/plumeforge up --db plumeforge.db --submit quick --exit-when-done
 
-test: $(STAMP)
+$(CHROMIUM):
+	@echo "installing Debian's chromium for the dashboard's browser tests"
+	$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null || \
+	  { $(SUDO) apt-get update -qq && \
+	    $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+test: $(STAMP) $(CHROMIUM)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 	$(VENV)/bin/pytest

@@ -11,6 +11,7 @@ import numpy as np
 from common.config import (
     ConfigError,
     EnvironmentConfig,
+    ExperimentConfig,
     configs_dir,
     environment_names,
     load_environment,
@@ -96,9 +97,10 @@ class Catalog:
                         "generations": exp.generations})
         return out
 
-    def experiment(self, name: str) -> Any:
-        if name not in self.experiment_names():
-            raise NotFoundError(f"unknown experiment; allowed: {', '.join(self.experiment_names())}",
+    def experiment(self, name: str) -> ExperimentConfig:
+        names = self.experiment_names()
+        if name not in names:
+            raise NotFoundError(f"unknown experiment; allowed: {', '.join(names)}",
                                 ["path", "name"], name)
         return load_experiment(name)
 

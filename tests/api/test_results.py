@@ -6,6 +6,7 @@ import time
 from typing import Any
 
 import httpx
+import numpy as np
 
 from tests.api.stack import Stack
 
@@ -73,6 +74,52 @@ def test_environments_config_map_and_picture(client: httpx.Client) -> None:
     png = client.get("/api/environments/stable/plume.png", params={"seed": 1})
     assert png.headers["content-type"] == "image/png" and png.content[:4] == b"\x89PNG"
     assert client.get("/api/environments/stable/map", params={"cell_m": 0}).status_code == 422
+
+
+def test_filaments_are_the_instance_tape(client: httpx.Client) -> None:
+    from common.config import load_environment
+    from common.sim import cached_instance
+
+    tape = cached_instance(load_environment("wind_tunnel"), 2).tape
+    f = client.get("/api/environments/wind_tunnel/filaments", params={"seed": 2}).json()
+    assert f["frames"] == len(tape.offsets) - 1 and f["dt_s"] == tape.dt_s
+    assert f["offsets"] == (tape.offsets - tape.offsets[0]).tolist()
+    k = f["frames"] // 2
+    a, b = f["offsets"][k], f["offsets"][k + 1]
+    assert b > a
+    assert np.allclose(f["x"][a:b], tape.fil_x[tape.offsets[k]:tape.offsets[k + 1]], atol=6e-4)
+    assert np.allclose(f["r"][a:b], tape.fil_r[tape.offsets[k]:tape.offsets[k + 1]], atol=6e-4)
+    every5 = client.get("/api/environments/wind_tunnel/filaments",
+                        params={"seed": 2, "stride": 5}).json()
+    assert every5["frames"] == len(range(0, f["frames"], 5))
+    assert np.diff(every5["offsets"]).tolist() == np.diff(tape.offsets)[::5].tolist()
+    bad = client.get("/api/environments/wind_tunnel/filaments", params={"stride": 0})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "stride"]
+    assert client.get("/api/environments/nowhere/filaments").status_code == 404
+
+
+def test_experiment_templates(client: httpx.Client) -> None:
+    from common.config import configs_dir
+
+    listed = client.get("/api/experiments").json()
+    names = sorted(p.stem for p in configs_dir("experiments").glob("*.yaml"))
+    assert [t["name"] for t in listed] == names
+    quick = client.get("/api/experiments/quick").json()
+    assert (quick["population"], quick["generations"], quick["seed"]) == (200, 30, 1)
+    assert next(t for t in listed if t["name"] == "quick")["population"] == 200
+    missing = client.get("/api/experiments/nope")
+    assert missing.status_code == 404 and "quick" in missing.json()["detail"][0]["msg"]
+
+
+def test_dashboard_is_served_at_the_root(client: httpx.Client) -> None:
+    page = client.get("/")
+    assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+    assert '<script type="module" src="app.js">' in page.text
+    for asset, kind in (("app.js", "javascript"), ("chart.js", "javascript"),
+                        ("replay.js", "javascript"), ("style.css", "text/css")):
+        r = client.get(f"/{asset}")
+        assert r.status_code == 200 and kind in r.headers["content-type"], asset
+    assert client.get("/api/runs").status_code == 200  # the API still wins its paths
 
 
 def test_health_version_and_docs(stack: Stack, client: httpx.Client) -> None:
