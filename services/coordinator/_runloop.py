@@ -236,9 +236,9 @@ def _trajectory_record(run_id: str, generation: int, kind: str, index: int, traj
 def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
                     payload: dict[str, Any]) -> TrajectoryRecord:
     """The generation's best individual replayed on its first evaluation, recorded."""
-    from common.controllers._compile import compile_controller
     from common.controllers._episode import run_episode
-    from common.evolution import genome_of_payload, primitive_set_of, scenario_of
+    from common.evolution import scenario_of
+    from common.evolution._runs import controller_of
     from common.sim import cached_instance, derive_seed, start_poses
 
     scenario = scenario_of(exp)
@@ -246,9 +246,7 @@ def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
     instance_seed = exp.seed % scenario.instance_pool
     rng = np.random.default_rng([exp.seed, generation, 0, 0])
     poses = start_poses(env, scenario.start, 0, scenario.robots, rng)
-    pset = primitive_set_of(exp)
-    res = run_episode(compile_controller(pset, genome_of_payload(pset, payload)),
-                      cached_instance(env, instance_seed), poses,
+    res = run_episode(controller_of(exp, payload), cached_instance(env, instance_seed), poses,
                       derive_seed(exp.seed, generation, 0, 0), record=True)
     assert res.trajectory is not None
     return _trajectory_record(run_id, generation, "best", 0, res.trajectory, {
@@ -259,13 +257,12 @@ def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
 def validate_best(exp: ExperimentConfig, run_id: str, generation: int,
                   payload: dict[str, Any]) -> tuple[dict[str, Any], list[TrajectoryRecord]]:
     """Validation of the final best on the scenario's instances, with trajectories."""
-    from common.controllers._compile import compile_controller
     from common.controllers._evaluation import validate
-    from common.evolution import genome_of_payload, primitive_set_of, scenario_of
+    from common.evolution import scenario_of
+    from common.evolution._runs import controller_of
 
-    pset = primitive_set_of(exp)
-    result = validate(compile_controller(pset, genome_of_payload(pset, payload)),
-                      scenario_of(exp), exp.validation_instances, keep_trajectories=True)
+    result = validate(controller_of(exp, payload), scenario_of(exp), exp.validation_instances,
+                      keep_trajectories=True)
     summary = {**result.summary(), "durations_s": result.durations_s,
                "episodes": result.episodes}
     records = [_trajectory_record(run_id, generation, "validation", k, t,
