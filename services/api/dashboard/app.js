@@ -305,9 +305,11 @@ async function runView(ctx, runId) {
         el("h2", {}, { fitness: "Fitness", size: "Size", diversity: "Diversity",
                        rate: "Throughput" }[k]), cv))),
     el("section", { class: "card", style: "margin-top:1rem" },
-      el("h2", {}, `Best ${controllerText} so far`), codeInfo, tabs, codeBox,
+      el("h2", {}, `Best ${controllerText} so far`), codeInfo,
+      controllerText === "controller" ? tabs : null, codeBox,
       el("p", {}, el("a", { href: `#/runs/${runId}/editor`, id: "edit-link" },
-                     "Edit its parameters and validate →"))),
+                     controllerText === "controller" ? "Edit its parameters and validate →"
+                       : "Validate it on N instances →"))),
     el("section", { class: "card" }, el("h2", {}, "Trajectory replay"),
       el("label", { class: "field" }, "trajectory", trajSelect), replayBox),
     el("section", { class: "card" }, el("h2", {}, "Validation"), validationBox));
@@ -316,7 +318,8 @@ async function runView(ctx, runId) {
     const workers = await liveWorkers();
     const last = gens[gens.length - 1];
     head.replaceChildren(el("h1", {}, `${run.name} `, statusBadge(run.status)),
-      el("p", { class: "muted" }, `${exp.method.toUpperCase()} ${exp.algorithm ?? ""} · `
+      el("p", { class: "muted" }, `${exp.method.toUpperCase()}${
+        controllerText === "controller" ? ` ${exp.algorithm}` : ""} · `
         + `${exp.environment} / ${exp.start} · ${exp.robots} robot(s) · ${exp.fitness} × `
         + `${exp.evaluations} evaluations · population ${exp.population} · seed ${run.seed}`
         + ` · run ${run.run_id}`),
