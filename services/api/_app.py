@@ -8,6 +8,7 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 
 from fastapi import FastAPI
+from fastapi.middleware.gzip import GZipMiddleware
 from fastapi.staticfiles import StaticFiles
 
 from services.api._auth import install_security
@@ -53,6 +54,8 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     app.state.started_at = time.time()
     install_error_handlers(app)
     install_security(app, settings)
+    # large JSON (maps, filament tracks, trajectories) shrinks ~5×; the SSE stream is exempt
+    app.add_middleware(GZipMiddleware, minimum_size=4096)
     app.include_router(runs_router)
     app.include_router(misc_router)
     # last: every path the API routes do not take is a dashboard file

@@ -117,5 +117,5 @@ class Catalog:
         return {"environment": name, "seed": seed, "dt_s": tape.dt_s, "stride": stride,
                 "frames": len(frames),
                 "offsets": np.concatenate([[0], np.cumsum(counts)]).tolist(),
-                "x": tape.fil_x[take].round(3).tolist(), "y": tape.fil_y[take].round(3).tolist(),
-                "r": tape.fil_r[take].round(3).tolist()}
+                **{k: a[take].astype(np.float64).round(3).tolist()  # float64: short decimals
+                   for k, a in (("x", tape.fil_x), ("y", tape.fil_y), ("r", tape.fil_r))}}

@@ -412,8 +412,9 @@ async function runView(ctx, runId) {
                                        `${s}× real time`)));
     const legend = el("ul", { class: "legend" },
       ...t.points[0].map((_, r) => el("li", {}, el("span", { class: "swatch",
-        style: `background:${ROBOT_COLOURS[r % ROBOT_COLOURS.length]}` }), `robot ${r + 1}`
-        + " (yellow ring: odour sensed)")),
+        style: `background:${ROBOT_COLOURS[r % ROBOT_COLOURS.length]}` }), `robot ${r + 1}`)),
+      el("li", {}, el("span", { class: "swatch", style: "border:2px solid #f0e442" }),
+         "ring: the robot senses odour"),
       el("li", {}, el("span", { class: "swatch", style: "background:rgba(60,40,90,.35)" }),
          "live filaments of this frame"),
       el("li", {}, el("span", { class: "swatch", style: "border:2px dashed #00784f" }),
