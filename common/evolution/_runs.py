@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+import zlib
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
+import pydantic_core
 
 from common.config import ExperimentConfig, load_environment
 from common.controllers._compile import (
@@ -32,6 +34,7 @@ from common.controllers._compile import (
     infotaxis_controller,
 )
 from common.controllers._evaluation import EvaluationOutcome, Scenario, evaluate
+from common.evolution._parameters import format_infotaxis_genes
 from common.ga import GAConfig, GAEngine, GAState, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
     Genome,
@@ -41,7 +44,7 @@ from common.gp import (
     osl_primitives,
     render,
     state_from_bytes,
-    state_to_bytes,
+    state_to_json,
     validate,
 )
 from common.infotaxis import PlumeModel
@@ -197,9 +200,17 @@ class RunEngine:
         return self.engine.tell(state, fitness)
 
     def dumps(self, state: Any) -> bytes:
+        """The state as bytes; :meth:`loads` gives it back exactly.
+
+        A GP state is the zlib-compressed JSON of ``state_to_json``: the format of
+        ``state_to_bytes`` (``state_from_bytes`` reads both), but encoded by
+        pydantic-core and compressed at level 1, 6 ms instead of 20 for 1,000
+        genomes. The coordinator stores one after every generation; the blob is
+        ~20% larger.
+        """
         if self.ga is not None:
             return ga_state_to_bytes(state)
-        return state_to_bytes(self.pset, state)
+        return zlib.compress(pydantic_core.to_json(state_to_json(self.pset, state)), 1)
 
     def loads(self, data: bytes) -> Any:
         if self.ga is not None:
@@ -216,6 +227,16 @@ class RunEngine:
                     np.asarray(state.fitness))
         return [payload_of_genome(g) for g in state.population], np.asarray(state.fitness)
 
+    def best(self, state: Any) -> tuple[dict[str, Any], float]:
+        """The best of the surviving population and its fitness (the first on ties, as
+        ``np.argmin`` over :meth:`population` picks), converting only that individual."""
+        if isinstance(state, GAState):
+            payloads, f = self.population(state)
+            i = int(np.argmin(f))
+            return payloads[i], float(f[i])
+        i = int(np.argmin(state.fitness))
+        return payload_of_genome(state.population[i]), float(state.fitness[i])
+
     def size(self, payload: dict[str, Any]) -> int:
         """Nodes of a tree; genes of a GA vector."""
         return len(payload["genes"]) if "genes" in payload else len(payload["sym"])
@@ -223,6 +244,5 @@ class RunEngine:
     def describe(self, payload: dict[str, Any]) -> str:
         """The individual as a person reads it (thesis pseudo-code, or the parameters)."""
         if self.ga is not None:
-            df, r, tau = _genes(payload)
-            return f"Infotaxis(Df = {df:.4g} m^2/s, R = {r:.4g} /s, tau = {tau:.4g} s)"
+            return format_infotaxis_genes(_genes(payload))
         return render(self.pset, genome_of_payload(self.pset, payload))

@@ -43,7 +43,8 @@ class ValidationRequest(BaseModel):
     instances: int = Field(30, ge=1, le=1000, description="instances 0..N-1")
     controller: str | None = Field(None, max_length=100_000,
                                    description="hand-edited controller text (the run's "
-                                   "primitive set); default: the run's best individual")
+                                   "primitive set; for EI/IDB runs the line Infotaxis(Df = …, "
+                                   "R = …, tau = …)); default: the run's best individual")
     generation: int | None = Field(None, ge=0, description="best of this generation")
 
 

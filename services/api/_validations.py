@@ -1,7 +1,8 @@
 """Validations started over the API, run on a thread pool so the event loop never blocks.
 
 A validation re-evaluates a run's best individual (or a posted, hand-edited
-controller in the run's primitive set) on instances 0..N−1 of the run's
+controller in the run's primitive set, or for EI/IDB the edited
+``Infotaxis(Df = …, R = …, tau = …)`` line) on instances 0..N−1 of the run's
 scenario (common.controllers validate). Results are kept in this process
 (they are not written over the run's own stored validation); the ones the
 coordinator stored at each run's end are listed too.
@@ -19,6 +20,7 @@ from common.config import ExperimentConfig
 from common.controllers import parse_controller
 from common.controllers._evaluation import validate
 from common.evolution import scenario_of
+from common.evolution._parameters import parse_infotaxis_genes
 from common.evolution._runs import controller_of, plume_model_of, primitive_set_of
 from services.api._errors import InvalidError, NotFoundError
 from services.api._service import RunService
@@ -61,9 +63,12 @@ class ValidationService:
     def _parse(exp: ExperimentConfig, text: str) -> Any:
         from common.controllers._compile import compile_controller
 
-        if exp.method in ("ei", "idb"):
-            raise InvalidError(f"a {exp.method} run evolves Infotaxis parameters, not controller "
-                          "text", ["body", "controller"], text[:200])
+        if exp.method in ("ei", "idb"):  # the text is the three Infotaxis parameters
+            try:
+                return controller_of(exp, {"genes": parse_infotaxis_genes(text)})
+            except ValueError as err:
+                raise InvalidError(f"{err} (a {exp.method} run evolves Infotaxis's parameters)",
+                                   ["body", "controller"], text[:200]) from None
         pset = primitive_set_of(exp)
         try:
             genome = parse_controller(text, pset, "<posted controller>")

@@ -7,6 +7,7 @@ import httpx
 import pytest
 
 from tests.api.stack import wait_run
+from tests.api.test_results import _finish
 
 
 @pytest.mark.parametrize("template", ["ei_short", "idb_short", "gpi_short"])
@@ -31,3 +32,28 @@ def test_method_runs_to_the_end_with_trajectories(client: httpx.Client, template
         assert best["code"].startswith("Infotaxis(Df = ") and len(best["genome"]["genes"]) == 3
     traj = client.get(f"/api/runs/{rid}/trajectories/best/1/0").json()
     assert len(traj["points"]) == traj["shape"][0] and traj["meta"]["instance_seed"] >= 0
+
+
+def test_edited_infotaxis_parameters_validate_like_the_genome(client: httpx.Client) -> None:
+    exp = client.get("/api/experiments/ei_short").json()
+    exp.update(population=10, generations=1, evaluations=1, validation_instances=2)
+    rid = client.post("/api/runs", json=exp, params={"name": "ei_editor"}).json()["run_id"]
+    assert wait_run(client, rid, timeout=300)["status"] == "finished"
+    best = client.get(f"/api/runs/{rid}/best").json()
+    df, r, tau = best["genome"]["genes"]
+    exact = f"Infotaxis(tau = {tau!r} s, Df = {df!r}, R = {r!r} /s)"  # any order, units optional
+
+    def validated(body: dict[str, object]) -> dict[str, object]:
+        job = client.post(f"/api/runs/{rid}/validations", json=body)
+        assert job.status_code == 202, job.text
+        return _finish(client, rid, job.json())["result"]
+
+    by_text = validated({"instances": 3, "controller": exact})
+    by_genome = validated({"instances": 3, "generation": 0})
+    assert by_text["episodes"] == by_genome["episodes"]
+    bad = client.post(f"/api/runs/{rid}/validations",
+                      json={"instances": 3, "controller": "Infotaxis(Df = 0.5, R = -1, tau = 9)"})
+    assert bad.status_code == 422
+    detail = bad.json()["detail"][0]
+    assert detail["loc"] == ["body", "controller"]
+    assert "R = -1.0 must be a positive" in detail["msg"]

@@ -308,8 +308,7 @@ async function runView(ctx, runId) {
       el("h2", {}, `Best ${controllerText} so far`), codeInfo,
       controllerText === "controller" ? tabs : null, codeBox,
       el("p", {}, el("a", { href: `#/runs/${runId}/editor`, id: "edit-link" },
-                     controllerText === "controller" ? "Edit its parameters and validate →"
-                       : "Validate it on N instances →"))),
+                     "Edit its parameters and validate →"))),
     el("section", { class: "card" }, el("h2", {}, "Trajectory replay"),
       el("label", { class: "field" }, "trajectory", trajSelect), replayBox),
     el("section", { class: "card" }, el("h2", {}, "Validation"), validationBox));
@@ -521,9 +520,9 @@ async function editorView(ctx, runId) {
     return;
   }
   const best = await api(`/api/runs/${runId}/best`);
-  const editable = !(exp.method === "ei" || exp.method === "idb");
+  const infotaxis = exp.method === "ei" || exp.method === "idb";
   const text = el("textarea", { class: "code", id: "edited", spellcheck: "false",
-                                disabled: !editable });
+                                style: infotaxis ? "min-height:5rem" : undefined });
   text.value = best.code;
   const instances = el("input", { type: "number", id: "instances", min: "1", max: "1000",
                                   value: String(Math.min(10, exp.validation_instances ?? 10)) });
@@ -532,11 +531,11 @@ async function editorView(ctx, runId) {
                     edited: el("div", { class: "result", id: "result-edited" }) };
   const verdict = el("p", { id: "verdict", class: "big" });
   view.append(
-    el("p", { class: "muted" }, editable
-      ? "Change any parameter (or the tree itself) in the thesis's notation, then validate "
-        + "the evolved and the edited controller on the same instances 0..N−1 "
-        + `of ${exp.environment} / ${exp.start}.`
-      : "Infotaxis runs evolve parameters, not a controller text: validate the best as it is."),
+    el("p", { class: "muted" }, (infotaxis
+      ? "Change Infotaxis's parameters (Df in m²/s, R in 1/s, tau in s), then validate "
+      : "Change any parameter (or the tree itself) in the thesis's notation, then validate ")
+      + "the evolved and the edited controller on the same instances 0..N−1 "
+      + `of ${exp.environment} / ${exp.start}.`),
     el("div", { class: "controls card" }, el("label", { class: "field" },
       "validation instances (N)", instances), go, verdict),
     el("section", { class: "two" },
@@ -580,8 +579,7 @@ async function editorView(ctx, runId) {
     go.disabled = true;
     try {
       const bodies = { original: { instances: n, generation: best.generation },
-                       edited: editable ? { instances: n, controller: text.value }
-                         : { instances: n, generation: best.generation } };
+                       edited: { instances: n, controller: text.value } };
       const started = await Promise.all(["original", "edited"].map((k) =>
         api(`/api/runs/${runId}/validations`, { method: "POST", body: bodies[k] })));
       const [a, b] = await Promise.all([poll(results.original, started[0]),
