@@ -30,6 +30,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
 from services.store import _convert as cv
+from services.store import _json
 from services.store._checks import (
     check_generation_batch,
     check_jobs,
@@ -84,7 +85,7 @@ class SQLAlchemyStore(Store):
 
     def __init__(self, url: str, *, echo: bool = False) -> None:
         self.url = url
-        self._engine: Engine = create_engine(url, echo=echo)
+        self._engine: Engine = create_engine(url, echo=echo, json_serializer=_json.dumps)
         if self._engine.dialect.name == "sqlite":
             event.listen(self._engine, "connect", _sqlite_pragmas)
         upgrade_to_head(self._engine)

@@ -181,6 +181,22 @@ def test_individuals_round_trip_exactly(store: Store) -> None:
     assert got[2].metrics[1] == {"fitness": 4.0, "success": 1.0, "time_s": 33.5}
 
 
+def test_json_values_round_trip_bit_for_bit(store: Store) -> None:
+    """Payloads and metrics: edge floats keep their bits, text and nesting survive."""
+    floats = [-0.0, 5e-324, 1.7976931348623157e308, 0.1, 1e-7, 1e16, 2.0 ** -1074 * 3]
+    store.create_run(rec.run("r1"))
+    ind = rec.individuals("r1", 0, 1)[0]
+    payload = {"sym": [0, 2**40], "par": [floats, [None]], "text": "é \u2028 \"q\"",
+               "nested": {"1": [{"a": []}]}}
+    metrics = [dict(zip("abcdefg", floats, strict=True))]
+    edge = type(ind)(**{**ind.__dict__, "payload": payload, "metrics": metrics})
+    store.commit_generation(rec.generation("r1", 0), [edge], b"s")
+    got = store.list_individuals("r1", 0)[0]
+    assert got.payload == payload and got.metrics == metrics
+    assert [_bits(x) for x in got.payload["par"][0]] == [_bits(x) for x in floats]
+    assert [_bits(x) for x in got.metrics[0].values()] == [_bits(x) for x in floats]
+
+
 def test_nan_fitness_survives(store: Store) -> None:
     store.create_run(rec.run("r1"))
     ind = rec.individuals("r1", 0, 1)[0]
