@@ -100,11 +100,15 @@ class GenerationStats:
 
 def generation_stats(engine: RunEngine, state: Any, generation: int, evaluations: int,
                      seconds: float) -> GenerationStats:
-    """Statistics of the population held by `state` after a tell."""
-    payloads, f = engine.population(state)
-    sizes = np.array([engine.size(p) for p in payloads])
+    """Statistics of the population held by `state` after a tell.
+
+    Read from the state itself (no payloads built): the coordinator computes
+    them after every generation, on CPU its workers share.
+    """
+    f = engine.fitness(state)
+    sizes = engine.sizes(state)
     best = int(np.argmin(f))
-    distinct = len({repr(p) for p in payloads}) / len(payloads)
+    distinct = len(set(engine.genotype_keys(state))) / len(f)  # = distinct payload reprs
     return GenerationStats(generation, float(f[best]), float(np.mean(f)), float(np.median(f)),
                            float(sizes.mean()), int(sizes[best]), evaluations, seconds, distinct)
 

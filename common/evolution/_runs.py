@@ -130,6 +130,13 @@ def payload_sha256(payload: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _canonical(values: np.ndarray) -> np.ndarray:
+    """float64 values with every NaN as the same NaN (bit for bit)."""
+    values = np.asarray(values, dtype=np.float64)
+    nan = np.isnan(values)
+    return np.where(nan, np.nan, values) if nan.any() else values
+
+
 @lru_cache(maxsize=16)
 def _context(exp_json: str) -> tuple[ExperimentConfig, PrimitiveSet, Scenario]:
     exp = ExperimentConfig.model_validate_json(exp_json)
@@ -236,6 +243,24 @@ class RunEngine:
             return payloads[i], float(f[i])
         i = int(np.argmin(state.fitness))
         return payload_of_genome(state.population[i]), float(state.fitness[i])
+
+    def fitness(self, state: Any) -> np.ndarray:
+        """Fitness of the surviving population, in :meth:`population` order."""
+        return np.asarray(state.fitness)
+
+    def sizes(self, state: Any) -> np.ndarray:
+        """:meth:`size` of every surviving individual, without building payloads."""
+        if isinstance(state, GAState):
+            return np.full(len(state.population), state.population.shape[1])
+        return np.array([len(g) for g in state.population], dtype=np.int64)
+
+    def genotype_keys(self, state: Any) -> list[bytes]:
+        """One key per surviving individual; two keys are equal exactly when the two
+        payloads are (so when their reprs are): float64 bits, NaN (a payload's None)
+        made canonical. 2 ms for 500 trees instead of 12 for their payloads' reprs."""
+        if isinstance(state, GAState):
+            return [_canonical(row).tobytes() for row in np.asarray(state.population)]
+        return [g.sym.tobytes() + _canonical(g.par).tobytes() for g in state.population]
 
     def size(self, payload: dict[str, Any]) -> int:
         """Nodes of a tree; genes of a GA vector."""

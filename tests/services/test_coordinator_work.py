@@ -1,0 +1,94 @@
+"""The coordinator's per-generation work, made cheaper, gives the same numbers.
+
+The statistics, the best individual and the engine-state blob are computed
+from the state instead of from payloads (less CPU taken from the workers);
+each is compared here with the straightforward payload-based reference.
+"""
+
+from __future__ import annotations
+
+import json
+import zlib
+from typing import Any
+
+import numpy as np
+import pytest
+
+from common.config import load_experiment
+from common.evolution import RunEngine, generation_stats
+from common.gp import Genome, state_from_bytes, state_to_bytes, state_to_json
+
+
+def _states(name: str, tells: int = 3) -> tuple[RunEngine, list[Any]]:
+    """States after each of `tells` tells with random fitness (NaN and ties included)."""
+    exp = load_experiment(name).model_copy(update={"population": 60})
+    engine = RunEngine(exp)
+    rng = np.random.default_rng(11)
+    state, states = engine.init(), []
+    for _ in range(tells):
+        n = len(engine.ask(state))
+        fitness = rng.choice([0.25, 0.5, 1.0, 2.0, np.nan, np.inf], size=n)
+        fitness[: n // 2] = rng.random(n // 2)
+        state = engine.tell(state, fitness)
+        states.append(state)
+    return engine, states
+
+
+def _reference_stats(engine: RunEngine, state: Any) -> tuple[Any, ...]:
+    """generation_stats as it was computed from payloads."""
+    payloads, f = engine.population(state)
+    sizes = np.array([engine.size(p) for p in payloads])
+    best = int(np.argmin(f))
+    distinct = len({repr(p) for p in payloads}) / len(payloads)
+    return (float(f[best]), float(np.mean(f)), float(np.median(f)), float(sizes.mean()),
+            int(sizes[best]), distinct)
+
+
+@pytest.mark.parametrize("name", ["g1_stable_corner", "ei_short"])
+def test_generation_stats_equal_the_payload_reference(name: str) -> None:
+    engine, states = _states(name)
+    for state in states:
+        s = generation_stats(engine, state, 3, 60, 1.5)
+        got = (s.best_fitness, s.mean_fitness, s.median_fitness, s.mean_size, s.best_size,
+               s.diversity)
+        assert got == _reference_stats(engine, state)
+        payloads, f = engine.population(state)
+        best, best_fitness = engine.best(state)
+        assert best == payloads[int(np.argmin(f))] and best_fitness == float(np.min(f))
+
+
+def test_duplicates_count_once_and_signed_zeros_twice() -> None:
+    engine, states = _states("g1_stable_corner", tells=1)
+    state = states[0]
+    g = state.population[0]
+    copy = Genome(g.sym.copy(), g.par.copy())
+    nan_bits = g.par.copy()
+    nan_bits[np.isnan(nan_bits)] = np.frombuffer(b"\x01\x00\x00\x00\x00\x00\xf8\x7f", "<f8")[0]
+    signed = g.par.copy()
+    signed[~np.isnan(signed)] = 0.0
+    negated = signed.copy()
+    negated[~np.isnan(negated)] = -0.0
+    population = (g, copy, Genome(g.sym, nan_bits), Genome(g.sym, signed),
+                  Genome(g.sym, negated))
+    crafted = type(state)(**{**state.__dict__, "population": population,
+                             "fitness": np.arange(5.0)})
+    payloads, _ = engine.population(crafted)
+    assert len({repr(p) for p in payloads}) == 3  # g = copy = other NaN bits; 0.0; -0.0
+    assert len(set(engine.genotype_keys(crafted))) == 3
+    assert generation_stats(engine, crafted, 0, 5, 0.0).diversity == 3 / 5
+
+
+def test_engine_state_blob_reads_back_exactly_in_the_old_format() -> None:
+    engine, states = _states("g1_stable_corner")
+    state = states[-1]
+    blob = engine.dumps(state)
+    assert json.loads(zlib.decompress(blob)) == json.loads(zlib.decompress(
+        state_to_bytes(engine.pset, state)))  # same JSON as the original encoder's
+    for restored in (engine.loads(blob), state_from_bytes(engine.pset, blob),
+                     engine.loads(state_to_bytes(engine.pset, state))):  # old blobs too
+        assert state_to_json(engine.pset, restored) == state_to_json(engine.pset, state)
+        np.testing.assert_array_equal(restored.fitness, state.fitness)
+    # and the run continues identically from the restored state
+    fitness = np.linspace(0.0, 1.0, len(engine.ask(state)))
+    after = engine.tell(engine.loads(blob), fitness)
+    assert engine.ask(after) == engine.ask(engine.tell(state, fitness))
