@@ -49,9 +49,14 @@ def test_runs_view_starts_a_run_from_a_template(stack: Stack, watched: Watched,
                                                 api: httpx.Client) -> None:
     page = watched.goto(stack, "#/runs")
     watched.set_token()
+    # choosing a template fills in its own population, generations and seed
+    ei = api.get("/api/experiments/ei_short").json()
+    page.select_option("#template", "ei_short")
+    expect(page.locator("input[name=population]")).to_have_value(str(ei["population"]))
+    expect(page.locator("input[name=generations]")).to_have_value(str(ei["generations"]))
     page.select_option("#template", "quick")
     expect(page.locator(".template-desc")).to_contain_text("GSynGP G1")
-    assert page.input_value("input[name=population]") == "200"  # the template's own
+    expect(page.locator("input[name=population]")).to_have_value("200")
     page.fill("input[name=name]", "from_template")
     page.fill("input[name=population]", "24")
     page.fill("input[name=generations]", "2")

@@ -90,12 +90,22 @@ let current = null; // the view on screen: {cleanups: [], alive: bool}
 function context() {
   const ctx = {
     alive: true, cleanups: [],
+    // a failed update says so in the page, never as an unhandled rejection
+    guard(fn) {
+      return (...args) => {
+        if (!ctx.alive) return;
+        Promise.resolve().then(() => fn(...args)).catch((err) => {
+          if (ctx.alive) flash(`could not update: ${err.message}`);
+        });
+      };
+    },
     on(kind, fn) {
-      const h = (e) => { if (ctx.alive) fn(e.detail); };
+      const run = ctx.guard(fn);
+      const h = (e) => run(e.detail);
       bus.addEventListener(kind, h);
       ctx.cleanups.push(() => bus.removeEventListener(kind, h));
     },
-    every(ms, fn) { const id = setInterval(() => ctx.alive && fn(), ms);
+    every(ms, fn) { const id = setInterval(ctx.guard(fn), ms);
                     ctx.cleanups.push(() => clearInterval(id)); },
     keep(thing) { ctx.cleanups.push(() => thing.destroy()); return thing; },
   };
@@ -132,7 +142,7 @@ function controlButtons(run, after) {
     try {
       await api(`/api/runs/${run.run_id}/${action}`, { method: "POST" });
       flash(`${action} sent to run ${run.name}`, "info");
-      after?.();
+      await after?.();
     } catch (err) { flash(`${action} refused: ${err.message}`); }
   };
   return el("span", { class: "actions" },
@@ -162,7 +172,7 @@ async function runsView(ctx) {
     generations: el("input", { type: "number", name: "generations", min: "1", step: "1" }),
     seed: el("input", { type: "number", name: "seed", min: "0", step: "1" }),
   };
-  let template = null;
+  let template = null, chosen = null;
   const form = el("form", { class: "start", onsubmit: async (e) => {
     e.preventDefault();
     const body = { ...template };
@@ -172,7 +182,7 @@ async function runsView(ctx) {
       const run = await api(`/api/runs${name ? `?name=${encodeURIComponent(name)}` : ""}`,
                             { method: "POST", body });
       flash(`run ${run.name} (${run.run_id}) started`, "info");
-      refresh();
+      await refresh();
     } catch (err) { flash(`the run was refused:\n${err.message}`); }
   } },
   el("label", {}, "experiment template", templateSelect),
@@ -190,13 +200,15 @@ async function runsView(ctx) {
 
   const templates = await api("/api/experiments");
   templateSelect.append(...templates.map((t) => el("option", { value: t.name },
-                                                     `${t.name} — ${t.method} ${t.environment}`)));
+    `${t.name} — ${t.method} ${t.environment}`)));
   async function choose() {
-    template = await api(`/api/experiments/${templateSelect.value}`);
+    if (chosen === templateSelect.value) return; // the same one again: keep what was typed
+    chosen = templateSelect.value;
+    template = await api(`/api/experiments/${chosen}`);
     for (const k of ["population", "generations", "seed"]) fields[k].value = template[k];
     desc.textContent = template.description || "";
   }
-  templateSelect.addEventListener("change", choose);
+  templateSelect.addEventListener("change", ctx.guard(choose));
   templateSelect.value = templates.some((t) => t.name === "quick") ? "quick" : templates[0].name;
   await choose();
 
@@ -223,25 +235,23 @@ async function runsView(ctx) {
   async function refresh() {
     const [page, w] = await Promise.all([api("/api/runs?limit=1000"), liveWorkers()]);
     workers = w;
-    const seen = new Set();
-    await Promise.all(page.runs.map(async (run) => {
-      seen.add(run.run_id);
-      const old = rows.get(run.run_id);
-      let last = old?.last ?? null;
+    const fresh = await Promise.all(page.runs.map(async (run) => {
+      let last = rows.get(run.run_id)?.last ?? null;
       if (run.generations_done > 0 && (!last || last.generation < run.generations_done - 1)) {
         const gens = await api(`/api/runs/${run.run_id}/generations?after=${
           run.generations_done - 2}`);
         last = gens[gens.length - 1] ?? null;
       }
-      rows.set(run.run_id, { run, last });
+      return [run.run_id, { run, last }];
     }));
-    for (const id of rows.keys()) if (!seen.has(id)) rows.delete(id);
+    rows.clear(); // in the API's order
+    for (const [id, row] of fresh) rows.set(id, row);
     if (ctx.alive) render();
   }
   await refresh();
   ctx.on("generation", (g) => {
     const row = rows.get(g.run_id);
-    if (!row) { refresh(); return; }
+    if (!row) return refresh();
     row.last = g;
     row.run = { ...row.run, generations_done: g.generation + 1,
                 best_fitness: row.run.best_fitness === null ? g.best_fitness
@@ -255,7 +265,6 @@ async function runsView(ctx) {
 }
 
 // ---------------------------------------------------------------- run view
-const FITNESS_NOTE = { F1: "F1", F2: "F2", F3: "F3" };
 
 async function runView(ctx, runId) {
   let run = await api(`/api/runs/${runId}`);
@@ -272,11 +281,10 @@ async function runView(ctx, runId) {
     diversity: el("canvas", { class: "chart", id: "chart-diversity" }),
     rate: el("canvas", { class: "chart", id: "chart-rate" }),
   };
-  const fitnessName = FITNESS_NOTE[exp.fitness] || "fitness";
   const sizeUnit = controllerText === "controller" ? "tree size (nodes)" : "genes";
   const c = {
     fitness: ctx.keep(new LineChart(charts.fitness, { xLabel: "generation",
-      yLabel: `fitness ${fitnessName} (lower is better)`, integerX: true,
+      yLabel: `fitness ${exp.fitness} (lower is better)`, integerX: true,
       series: [{ name: "best" }, { name: "mean" }, { name: "median" }] })),
     size: ctx.keep(new LineChart(charts.size, { xLabel: "generation", yLabel: sizeUnit,
       integerX: true, yMin: 0, series: [{ name: "mean" }, { name: "best individual" }] })),
@@ -345,7 +353,9 @@ async function runView(ctx, runId) {
     view.dataset.generations = String(gens.length);
   }
   function showCode() {
-    for (const b of tabs.children) b.setAttribute("aria-pressed", String(b.dataset.mode === codeMode));
+    for (const b of tabs.children) {
+      b.setAttribute("aria-pressed", String(b.dataset.mode === codeMode));
+    }
     if (!best) return;
     codeBox.textContent = codeMode === "plain" ? best.code : best.code_simplified;
     codeInfo.textContent = `generation ${best.generation}, individual ${best.index}: fitness `
@@ -382,7 +392,10 @@ async function runView(ctx, runId) {
       else trajSelect.value = value;
     } else trajSelect.value = chosen;
   }
-  trajSelect.addEventListener("change", () => { userChose = true; showReplay(); });
+  trajSelect.addEventListener("change", ctx.guard(() => {
+    userChose = true;
+    return showReplay();
+  }));
 
   // best-of-generation trajectories store the steps run; validation ones the search time
   const stepsRun = (t) => t.meta.steps ?? (t.meta.time_s !== undefined
@@ -546,7 +559,8 @@ async function editorView(ctx, runId) {
 
   function show(box, job) {
     if (job.status === "running") {
-      box.replaceChildren(el("p", { class: "muted" }, `validating on ${job.instances} instances…`));
+      box.replaceChildren(el("p", { class: "muted" },
+                             `validating on ${job.instances} instances…`));
       return;
     }
     if (job.status === "failed") {
@@ -555,8 +569,8 @@ async function editorView(ctx, runId) {
     }
     const r = job.result;
     box.replaceChildren(el("dl", {},
-      el("dt", {}, "success rate"), el("dd", { class: "big", "data-success": String(r.success_rate) },
-                                       pct(r.success_rate)),
+      el("dt", {}, "success rate"),
+      el("dd", { class: "big", "data-success": String(r.success_rate) }, pct(r.success_rate)),
       el("dt", {}, "instances"), el("dd", {}, String(r.instances)),
       el("dt", {}, "mean time to source"), el("dd", {}, `${num(r.mean_duration_s, 1)} s`),
       el("dt", {}, "median time to source"), el("dd", {}, `${num(r.median_duration_s, 1)} s`),
@@ -621,7 +635,8 @@ async function workersView(ctx) {
     const now = Date.now() / 1000 - t0;
     const live = w.workers.filter((x) => x.live);
     summary.replaceChildren(...[["live workers", live.length, "live"],
-      ["live processes", w.live_processes, "processes"], ["jobs pending", w.jobs_pending, "pending"],
+      ["live processes", w.live_processes, "processes"],
+      ["jobs pending", w.jobs_pending, "pending"],
       ["jobs in flight", w.jobs_in_flight, "in-flight"]].map(([k, v, id]) =>
       el("div", {}, el("dt", {}, k), el("dd", { "data-stat": id }, String(v)))));
     tbody.replaceChildren(...w.workers.map((x) => el("tr",
@@ -656,7 +671,7 @@ async function workersView(ctx) {
   const note = (kind) => (e) => {
     log.prepend(el("li", { "data-kind": kind }, `${new Date().toLocaleTimeString()} — `
                    + `${e.worker_id} ${kind === "worker_joined" ? "joined" : "left"}`));
-    refresh();
+    return refresh();
   };
   ctx.on("worker_joined", note("worker_joined"));
   ctx.on("worker_left", note("worker_left"));
