@@ -284,7 +284,8 @@ async function runView(ctx, runId) {
   const sizeUnit = controllerText === "controller" ? "tree size (nodes)" : "genes";
   const c = {
     fitness: ctx.keep(new LineChart(charts.fitness, { xLabel: "generation",
-      yLabel: `fitness ${exp.fitness} (lower is better)`, integerX: true,
+      yLabel: exp.method === "idb" ? "detection-map RMSE (lower is better)"
+        : `fitness ${exp.fitness} (lower is better)`, integerX: true,
       series: [{ name: "best" }, { name: "mean" }, { name: "median" }] })),
     size: ctx.keep(new LineChart(charts.size, { xLabel: "generation", yLabel: sizeUnit,
       integerX: true, yMin: 0, series: [{ name: "mean" }, { name: "best individual" }] })),
