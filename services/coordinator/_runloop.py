@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.evolution import RunEngine, generation_stats
+from common.controllers._evaluation import Scenario
+from common.evolution import RunEngine, generation_stats, scenario_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
 from services.store import (
@@ -77,6 +78,24 @@ class _Collector:
             return len(self.results) == self.n
 
 
+@dataclasses.dataclass
+class _Batch:
+    """One dispatched generation: its payloads (ask order), jobs and results."""
+
+    generation: int
+    payloads: list[dict[str, Any]]
+    jobs: list[Job]
+    collector: _Collector
+    t0: float  # unix seconds before the ask
+
+    @property
+    def job_ids(self) -> set[str]:
+        return {j.job_id for j in self.jobs}
+
+    def records(self, state: str) -> list[JobRecord]:
+        return [_job_record(j, state) for j in self.jobs]
+
+
 class RunLoop(threading.Thread):
     """Drives one run to its end, a pause or a cancel."""
 
@@ -98,6 +117,8 @@ class RunLoop(threading.Thread):
         self.stop_reason = ""
         self._job_ids: set[str] = set()
         self._writer: ThreadPoolExecutor
+        self._exp_json = exp.model_dump_json()
+        self._scenario: Scenario | None = None  # built once, by the run's thread
 
     def stop(self, reason: str) -> None:
         """Ask the loop to stop after (pause) or instead of (cancel) this generation."""
@@ -117,33 +138,42 @@ class RunLoop(threading.Thread):
 
     def _run(self) -> None:
         engine = RunEngine(self.exp)
+        if self.record_best:
+            self._scenario = scenario_of(self.exp)
         record = self.store.get_run(self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
         generation = record.generations_done
         self.store.set_run_status(self.run_id, "running")
         self.on_event("run_status", {"run_id": self.run_id, "status": "running"})
-        # Generation g is committed by a second thread while generation g + 1 is
-        # evaluated: the workers never wait for the database. Safe for resume: a
-        # crash before the commit lands just means g is evaluated again, with the
-        # same seeds and so the same numbers.
+        # Between generations the workers wait for tell, ask and the dispatch only:
+        # generation g + 1 is dispatched first, then a second thread commits g
+        # (statistics, trajectory, engine state, one transaction) while g + 1 is
+        # evaluated. Safe for resume: commits run one at a time and in order, so g + 1
+        # is never committed before g, and a crash before g's commit lands just means
+        # g is evaluated again, with the same seeds and so the same numbers.
         with ThreadPoolExecutor(1, thread_name_prefix=f"commit-{self.run_id}") as committer:
             self._writer = committer
             pending: Future[None] | None = None
-            while generation < self.exp.generations:
-                if self.stop_event.is_set():
-                    break
-                t0 = time.time()
-                payloads = engine.ask(state)
-                results = self._evaluate(payloads, generation)
-                if results is None:  # stopped while evaluating: nothing of it is kept
-                    break
-                fitness = np.array([results[i].fitness for i in range(len(payloads))])
-                state = engine.tell(state, fitness)
-                if pending is not None:
-                    pending.result()  # commits stay in order, one at a time
-                pending = committer.submit(self._commit, engine, state, generation, payloads,
-                                           results, time.time() - t0)
-                generation += 1
+            batch = self._next_batch(engine, state, generation)
+            if batch is not None:  # later batches' job rows go with the previous commit
+                committer.submit(self.store.upsert_jobs, batch.records("queued"))
+            try:
+                while batch is not None:
+                    results = self._collect(batch)
+                    if results is None:  # stopped while evaluating: nothing of it is kept
+                        break
+                    fitness = np.array([results[i].fitness for i in range(len(batch.payloads))])
+                    state = engine.tell(state, fitness)
+                    done, seconds = batch, time.time() - batch.t0
+                    generation += 1
+                    batch = self._next_batch(engine, state, generation)
+                    if pending is not None:
+                        pending.result()  # commits stay in order, one at a time
+                    pending = committer.submit(self._commit, engine, state, done, results,
+                                               seconds, batch)
+            finally:
+                if batch is not None:  # a failed commit or a stop: drop what is in flight
+                    self.dispatcher.cancel(batch.job_ids)
             if pending is not None:
                 pending.result()
         if generation < self.exp.generations:
@@ -151,11 +181,19 @@ class RunLoop(threading.Thread):
             return
         self._finish(engine, state)
 
-    def _evaluate(self, payloads: list[dict[str, Any]],
-                  generation: int) -> dict[int, ItemResult] | None:
+    def _next_batch(self, engine: RunEngine, state: Any, generation: int) -> _Batch | None:
+        """Ask for generation `generation` and dispatch it (None: the run ends or stops)."""
+        if generation >= self.exp.generations or self.stop_event.is_set():
+            return None
+        t0 = time.time()
+        batch = self._jobs(engine.ask(state), generation, t0)
+        self._job_ids = batch.job_ids
+        self.dispatcher.submit(batch.jobs)
+        return batch
+
+    def _jobs(self, payloads: list[dict[str, Any]], generation: int, t0: float) -> _Batch:
         collector = _Collector(len(payloads))
         size = self.sizing(len(payloads))
-        exp_json = self.exp.model_dump_json()
         jobs = []
         n_jobs = math.ceil(len(payloads) / size)
         for start in range(n_jobs):
@@ -165,32 +203,31 @@ class RunLoop(threading.Thread):
                      for i in range(start, len(payloads), n_jobs)]
             message = JobMessage(job_id=f"{self.run_id}.{generation}.{start}."
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
-                                 generation=generation, experiment=exp_json, items=items,
+                                 generation=generation, experiment=self._exp_json, items=items,
                                  noop=self.noop)
             jobs.append(Job(message, collector.add, self.lease_s))
-        self._job_ids = {j.job_id for j in jobs}
-        # job rows are bookkeeping: written by the commit thread, never blocking dispatch
-        self._writer.submit(self.store.upsert_jobs, [_job_record(j, "queued") for j in jobs])
-        self.dispatcher.submit(jobs)
-        complete = collector.wait(self.stop_event)
-        self.dispatcher.cancel(self._job_ids)
-        if not complete:
-            return None
-        self._writer.submit(self.store.upsert_jobs, [_job_record(j, "done") for j in jobs])
-        return collector.results
+        return _Batch(generation, payloads, jobs, collector, t0)
 
-    def _commit(self, engine: RunEngine, state: Any, generation: int,
-                payloads: list[dict[str, Any]], results: dict[int, ItemResult],
-                seconds: float) -> None:
+    def _collect(self, batch: _Batch) -> dict[int, ItemResult] | None:
+        """Wait for every index of the batch (None: stopped before it was complete)."""
+        complete = batch.collector.wait(self.stop_event)
+        self.dispatcher.cancel(batch.job_ids)
+        return batch.collector.results if complete else None
+
+    def _commit(self, engine: RunEngine, state: Any, batch: _Batch,
+                results: dict[int, ItemResult], seconds: float, queued: _Batch | None) -> None:
+        """Commit a finished generation (commit thread), then its job rows and the next
+        generation's."""
+        generation, payloads = batch.generation, batch.payloads
         stats = generation_stats(engine, state, generation, len(payloads), seconds)
         individuals = [IndividualRecord(self.run_id, generation, i, payloads[i],
                                         results[i].fitness, list(results[i].metrics))
                        for i in range(len(payloads))]
         trajectories = []
         if self.record_best:
-            population, fitness = engine.population(state)
-            trajectories.append(best_trajectory(self.exp, self.run_id, generation,
-                                                population[int(np.argmin(fitness))]))
+            best, _ = engine.best(state)
+            trajectories.append(best_trajectory(self.exp, self.run_id, generation, best,
+                                                self._scenario))
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
@@ -198,6 +235,8 @@ class RunLoop(threading.Thread):
         self.store.commit_generation(record, individuals, engine.dumps(state), trajectories)
         # the event carries the stored row, so a live client and GET .../generations agree
         self.on_event("generation", dataclasses.asdict(record))
+        rows = batch.records("done") + (queued.records("queued") if queued is not None else [])
+        self.store.upsert_jobs(rows)  # bookkeeping, after the generation is safe
 
     def _stopped(self) -> None:
         if self.stop_reason == "shutdown":  # the coordinator stops: the run stays "running"
@@ -234,14 +273,18 @@ def _trajectory_record(run_id: str, generation: int, kind: str, index: int, traj
 
 
 def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
-                    payload: dict[str, Any]) -> TrajectoryRecord:
-    """The generation's best individual replayed on its first evaluation, recorded."""
+                    payload: dict[str, Any], scenario: Scenario | None = None
+                    ) -> TrajectoryRecord:
+    """The generation's best individual replayed on its first evaluation, recorded.
+
+    `scenario` is ``scenario_of(exp)``, given by a caller that replays every
+    generation: building it reads the environment's YAML, 3 of the replay's 4 ms.
+    """
     from common.controllers._episode import run_episode
-    from common.evolution import scenario_of
     from common.evolution._runs import controller_of
     from common.sim import cached_instance, derive_seed, start_poses
 
-    scenario = scenario_of(exp)
+    scenario = scenario or scenario_of(exp)
     env = scenario.environment
     instance_seed = exp.seed % scenario.instance_pool
     rng = np.random.default_rng([exp.seed, generation, 0, 0])
@@ -258,7 +301,6 @@ def validate_best(exp: ExperimentConfig, run_id: str, generation: int,
                   payload: dict[str, Any]) -> tuple[dict[str, Any], list[TrajectoryRecord]]:
     """Validation of the final best on the scenario's instances, with trajectories."""
     from common.controllers._evaluation import validate
-    from common.evolution import scenario_of
     from common.evolution._runs import controller_of
 
     result = validate(controller_of(exp, payload), scenario_of(exp), exp.validation_instances,
