@@ -38,6 +38,7 @@ class Coordinator:
         self.keys = Keys(prefix)
         self.lease_s = lease_s
         self._lock = threading.RLock()
+        self._save_lock = threading.Lock()  # taken before self._lock, never after
         self._loops: dict[str, RunLoop] = {}
         self._workers: dict[str, dict[str, Any]] = {}
         self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
@@ -153,16 +154,17 @@ class Coordinator:
 
     # -- workers ----------------------------------------------------------------------
     def _hello(self, hello: Hello) -> None:
-        with self._lock:
+        with self._lock:  # every poll passes here: no database write under this lock
             known = self._workers.get(hello.worker_id)
-            if known is None or known.get("left_at") is not None:
+            joined = known is None or known.get("left_at") is not None
+            if joined:
                 self._workers[hello.worker_id] = {"host": hello.host, "pid": hello.pid,
                                                   "processes": hello.processes,
                                                   "joined_at": time.time(), "left_at": None,
                                                   "evaluations": 0}
-                self._persist_worker(hello.worker_id)
-                self._event("worker_joined", {"worker_id": hello.worker_id,
-                                              "host": hello.host})
+        if joined:
+            self._save_workers([hello.worker_id])
+            self._event("worker_joined", {"worker_id": hello.worker_id, "host": hello.host})
 
     def _left(self, worker_id: str) -> None:
         with self._lock:
@@ -170,15 +172,31 @@ class Coordinator:
             if w is None:
                 return
             w["left_at"] = time.time()
-            self._persist_worker(worker_id)
+        self._save_workers([worker_id])
         self._event("worker_left", {"worker_id": worker_id})
 
-    def _persist_worker(self, worker_id: str) -> None:
+    def _save_workers(self, worker_ids: list[str] | None = None) -> None:
+        """Write workers' rows (all by default) as they are now.
+
+        One writer at a time, each taking its snapshot after the previous write, so
+        an older snapshot never overwrites a newer one (a `left_at` stays). The rows
+        are written outside ``self._lock``, which every poll takes.
+        """
+        with self._save_lock:
+            with self._lock:
+                ids = list(self._workers) if worker_ids is None else worker_ids
+                records = [self._worker_record(worker_id) for worker_id in ids]
+            for record in records:
+                try:
+                    self.store.upsert_worker(record)
+                except Exception:  # a closing store: the next flush or start catches up
+                    log.exception("saving worker %s failed", record.worker_id)
+
+    def _worker_record(self, worker_id: str) -> WorkerRecord:
         w = self._workers[worker_id]
         alive = (w["left_at"] or time.time()) - w["joined_at"]
-        self.store.upsert_worker(WorkerRecord(worker_id, w["host"], w["processes"],
-                                              w["joined_at"], w["left_at"], w["evaluations"],
-                                              w["evaluations"] / max(alive, 1e-9)))
+        return WorkerRecord(worker_id, w["host"], w["processes"], w["joined_at"], w["left_at"],
+                            w["evaluations"], w["evaluations"] / max(alive, 1e-9))
 
     def _flush_workers(self) -> None:
         while not self._stop.wait(2.0):
@@ -186,13 +204,7 @@ class Coordinator:
 
     def _flush_workers_once(self) -> None:
         """Save every worker's evaluation count and throughput (every 2 s and at close)."""
-        with self._lock:
-            ids = list(self._workers)
-            for worker_id in ids:
-                try:
-                    self._persist_worker(worker_id)
-                except Exception:  # a closing store: the next flush or start catches up
-                    log.exception("saving worker %s failed", worker_id)
+        self._save_workers()
 
     def worker_processes(self) -> int:
         """Live worker processes (each process polls with its own id)."""

@@ -279,8 +279,15 @@ class SQLAlchemyStore(Store):
             return [cv.job_of(r) for r in s.scalars(q.order_by(JobRow.generation, JobRow.job_id))]
 
     def upsert_worker(self, worker: WorkerRecord) -> None:
+        """UPDATE, or INSERT when no row matched (Core: a tenth of an ORM merge's CPU;
+        the coordinator saves every worker every 2 s)."""
+        row = cv.worker_row(worker)
         with self._write() as s:
-            s.merge(WorkerRow(**cv.worker_row(worker)))
+            res = s.execute(update(WorkerRow).where(WorkerRow.worker_id == worker.worker_id)
+                            .values({k: v for k, v in row.items() if k != "worker_id"})
+                            .execution_options(synchronize_session=False))
+            if cast(CursorResult[Any], res).rowcount != 1:
+                s.execute(insert(WorkerRow), [row])
 
     def list_workers(self, live_only: bool = False) -> list[WorkerRecord]:
         q = select(WorkerRow)
