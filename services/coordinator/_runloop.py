@@ -157,6 +157,9 @@ class RunLoop(threading.Thread):
             batch = self._next_batch(engine, state, generation)
             if batch is not None:  # later batches' job rows go with the previous commit
                 committer.submit(self.store.upsert_jobs, batch.records("queued"))
+                if self.record_best:  # load the replay's kernels while the workers work
+                    committer.submit(best_trajectory, self.exp, self.run_id, generation,
+                                     batch.payloads[0], self._scenario)
             try:
                 while batch is not None:
                     results = self._collect(batch)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -63,3 +65,31 @@ def test_cancel_stops_a_run_and_refuses_bad_requests(tmp_path: Path, live: Coord
     with pytest.raises(CoordinatorError, match="unknown run"):
         live.pause("no-such-run")
     assert live.dispatcher.snapshot()["pending"] == 0  # its jobs are gone
+
+
+def test_generation_events_follow_their_commits(tmp_path: Path, live: Coordinator) -> None:
+    """g + 1 is dispatched before g is committed; g's event still comes after g's commit,
+    carries the stored row, and every job row ends `done`, each index once."""
+    seen: list[tuple[dict[str, Any], int, dict[str, Any]]] = []
+    forward = live._event
+
+    def check(kind: str, data: dict[str, Any]) -> None:  # runs on the commit thread
+        if kind == "generation":
+            run = live.store.get_run(data["run_id"])
+            stored = live.store.list_generations(data["run_id"])[-1]
+            seen.append((data, run.generations_done, dataclasses.asdict(stored)))
+        forward(kind, data)
+
+    live._event = check  # type: ignore[method-assign]  # RunLoop gets it at launch
+    exp = load_experiment(write_experiment(tmp_path, name="events", population=120,
+                                           generations=4))
+    run_id = live.submit(exp)
+    assert live.wait(run_id, timeout=300).status == "finished"
+    assert [d["generation"] for d, _, _ in seen] == [0, 1, 2, 3]
+    assert [done for _, done, _ in seen] == [1, 2, 3, 4]  # committed, the next one not yet
+    assert all(d == stored for d, _, stored in seen)
+    jobs = live.store.list_jobs(run_id)
+    assert {j.state for j in jobs} == {"done"}
+    for g in range(4):
+        indices = sorted(i for j in jobs if j.generation == g for i in j.indices)
+        assert indices == list(range(len(live.store.list_individuals(run_id, g))))
