@@ -106,13 +106,19 @@ def _dispatch_rate(n_items: int = 40_000, per_job: int = 64) -> float:
 
 def bench_service(experiment: str = "g1_stable_corner", generations: int = 10,
                   repeats: int = 2) -> dict[str, Any]:
-    """The figures above, as a dict; each rate is the best of `repeats` runs (this shared
-    VM's timings vary by ±15% from run to run)."""
+    """The figures above, as a dict; each rate is the best of `repeats` runs, local and
+    service alternated (this shared VM's timings vary by ±15% from run to run). Each
+    run's rate is listed too (``*_runs_evals_per_s``)."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})
-    local = max(_local_rate(exp) for _ in range(repeats))
-    service = max(_service_rate(exp) for _ in range(repeats))
+    local_runs, service_runs = [], []
+    for _ in range(repeats):  # alternated, so that a change of load hits both sides
+        local_runs.append(_local_rate(exp))
+        service_runs.append(_service_rate(exp))
+    local, service = max(local_runs), max(service_runs)
     dispatch = _dispatch_rate()
     return {"experiment": exp.name, "population": exp.population, "generations": generations,
             "local_evals_per_s": round(local, 1), "service_evals_per_s": round(service, 1),
             "service_efficiency": round(service / local, 3),
-            "dispatch_evals_per_s": round(dispatch, 1)}
+            "dispatch_evals_per_s": round(dispatch, 1),
+            "local_runs_evals_per_s": [round(r, 1) for r in local_runs],
+            "service_runs_evals_per_s": [round(r, 1) for r in service_runs]}
