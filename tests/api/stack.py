@@ -90,3 +90,15 @@ def wait_run(client: httpx.Client, run_id: str, timeout: float = 300,
             return run
         time.sleep(0.2)
     raise AssertionError(f"run {run_id} never reached {until}")
+
+
+def finish_validation(client: httpx.Client, run_id: str, job: dict[str, Any],
+                      timeout: float = 120) -> dict[str, Any]:
+    """Poll a validation started over the API until it has finished (asserted)."""
+    end = time.time() + timeout
+    while job["status"] == "running":
+        assert time.time() < end, f"validation {job['validation_id']} still running"
+        time.sleep(0.2)
+        job = client.get(f"/api/runs/{run_id}/validations/{job['validation_id']}").json()
+    assert job["status"] == "finished", job
+    return job

@@ -6,8 +6,7 @@ from __future__ import annotations
 import httpx
 import pytest
 
-from tests.api.stack import wait_run
-from tests.api.test_results import _finish
+from tests.api.stack import finish_validation, wait_run
 
 
 @pytest.mark.parametrize("template", ["ei_short", "idb_short", "gpi_short"])
@@ -46,7 +45,7 @@ def test_edited_infotaxis_parameters_validate_like_the_genome(client: httpx.Clie
     def validated(body: dict[str, object]) -> dict[str, object]:
         job = client.post(f"/api/runs/{rid}/validations", json=body)
         assert job.status_code == 202, job.text
-        return _finish(client, rid, job.json())["result"]
+        return finish_validation(client, rid, job.json())["result"]
 
     by_text = validated({"instances": 3, "controller": exact})
     by_genome = validated({"instances": 3, "generation": 0})

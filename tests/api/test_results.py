@@ -2,23 +2,12 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import httpx
 import numpy as np
 
-from tests.api.stack import Stack
-
-
-def _finish(client: httpx.Client, rid: str, job: dict[str, Any]) -> dict[str, Any]:
-    end = time.time() + 120
-    while job["status"] == "running":
-        assert time.time() < end
-        time.sleep(0.2)
-        job = client.get(f"/api/runs/{rid}/validations/{job['validation_id']}").json()
-    assert job["status"] == "finished", job
-    return job
+from tests.api.stack import Stack, finish_validation
 
 
 def test_validation_of_best_and_of_posted_text_agree(client: httpx.Client,
@@ -26,13 +15,13 @@ def test_validation_of_best_and_of_posted_text_agree(client: httpx.Client,
     rid = finished_run["run_id"]
     r = client.post(f"/api/runs/{rid}/validations", json={"instances": 4})
     assert r.status_code == 202 and r.json()["status"] == "running"
-    by_best = _finish(client, rid, r.json())["result"]
+    by_best = finish_validation(client, rid, r.json())["result"]
     assert by_best["instances"] == 4 and len(by_best["episodes"]) == 4
     assert by_best["success_rate"] == sum(e["success"] for e in by_best["episodes"]) / 4
     code = client.get(f"/api/runs/{rid}/best").json()["code_simplified"]
     r = client.post(f"/api/runs/{rid}/validations", json={"instances": 4, "controller": code})
     assert r.status_code == 202, r.text
-    by_text = _finish(client, rid, r.json())["result"]
+    by_text = finish_validation(client, rid, r.json())["result"]
     assert by_text["episodes"] == by_best["episodes"]  # same controller, same instances
     listed = client.get(f"/api/runs/{rid}/validations").json()
     assert len(listed["stored"]) == 1 and listed["stored"][0]["instances"] == 3

@@ -17,7 +17,7 @@ import httpx
 import pytest
 from playwright.sync_api import expect
 
-from tests.api.stack import Stack, experiment, wait_run
+from tests.api.stack import Stack, experiment, finish_validation, wait_run
 from tests.dashboard.conftest import NARROW, Watched, screenshot
 from tests.services.procs import spawn, stop
 
@@ -190,13 +190,6 @@ def test_replay_draws_the_stored_trajectory(stack: Stack, watched: Watched,
     screenshot(page.locator("#replay-box"), "replay")
 
 
-def _poll(api: httpx.Client, run_id: str, job: dict[str, Any]) -> dict[str, Any]:
-    url = f"/api/runs/{run_id}/validations/{job['validation_id']}"
-    out: dict[str, Any] = wait_for(lambda: (j := api.get(url).json())["status"] != "running"
-                                   and j, 180, "a validation")
-    return out
-
-
 def test_editor_validates_the_edited_controller_side_by_side(
         stack: Stack, watched: Watched, api: httpx.Client,
         finished_run: dict[str, Any]) -> None:
@@ -229,7 +222,7 @@ def test_editor_validates_the_edited_controller_side_by_side(
     again = api.post(f"/api/runs/{run_id}/validations", json={"instances": 3,
                                                               "controller": edited})
     assert again.status_code == 202, again.text
-    assert _poll(api, run_id, again.json())["result"]["success_rate"] == shown["edited"]
+    assert finish_validation(api, run_id, again.json())["result"]["success_rate"] == shown["edited"]
     screenshot(page, "editor")
 
 

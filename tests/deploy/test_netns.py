@@ -15,8 +15,6 @@ import os
 import re
 import secrets
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -25,6 +23,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+
+from tests.services.procs import PLUMEFORGE, free_port, stop
 
 pytestmark = pytest.mark.slow
 
@@ -99,23 +99,6 @@ def link() -> Iterator[Link]:
     assert host_end not in ip("-o", "link", "show").stdout
 
 
-def free_port(host: str) -> int:
-    with socket.socket() as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
-
-
-def stop(proc: subprocess.Popen[bytes]) -> None:
-    """SIGTERM (a worker finishes or returns its jobs), then SIGKILL after 30 s."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(10)
-
-
 def test_worker_in_another_netns_evaluates_the_run(link: Link, tmp_path: Path) -> None:
     from services.store import open_store
 
@@ -123,7 +106,7 @@ def test_worker_in_another_netns_evaluates_the_run(link: Link, tmp_path: Path) -
     experiment.write_text(yaml.safe_dump(TINY))
     db = tmp_path / "x.db"
     endpoint = f"tcp/{link.host_ip}:{free_port(link.host_ip)}"
-    cli = [sys.executable, "-m", "common.cli"]
+    cli = PLUMEFORGE
     worker_log = tmp_path / "worker.err"
     with open(tmp_path / "up.out", "wb") as up_out, open(tmp_path / "up.err", "wb") as up_err, \
             open(worker_log, "wb") as worker_err:

@@ -9,38 +9,21 @@ from __future__ import annotations
 
 import json
 import shutil
-import signal
-import socket
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
+from tests.services.procs import PLUMEFORGE as CLI
+from tests.services.procs import free_port, stop
+
 pytestmark = pytest.mark.slow
 
 ZENOH_DIR = Path(__file__).resolve().parents[2] / "deploy" / "zenoh"
-CLI = [sys.executable, "-m", "common.cli"]
 TINY = {"name": "tls", "algorithm": "g1", "environment": "stable", "start": "corner",
         "fitness": "F2", "evaluations": 1, "population": 20, "generations": 2, "seed": 7,
         "validation_instances": 2}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def stop(proc: subprocess.Popen[bytes]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(10)
 
 
 def test_run_through_a_tls_router(tmp_path: Path) -> None:

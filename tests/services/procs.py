@@ -26,9 +26,9 @@ TINY = {"name": "tiny", "algorithm": "g1", "environment": "stable", "start": "co
         "validation_instances": 4}
 
 
-def free_port() -> int:
+def free_port(host: str = "127.0.0.1") -> int:
     with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
+        s.bind((host, 0))
         return int(s.getsockname()[1])
 
 
@@ -46,14 +46,23 @@ def spawn(*args: str, log: Path) -> subprocess.Popen[bytes]:
                             start_new_session=True)
 
 
-def stop(proc: subprocess.Popen[bytes], sig: int = signal.SIGTERM, timeout: float = 30) -> int:
-    if proc.poll() is None:
-        with contextlib.suppress(ProcessLookupError):
+def _signal(proc: subprocess.Popen[bytes], sig: int) -> None:
+    """To its whole process group when it leads one (start_new_session), else to it."""
+    with contextlib.suppress(ProcessLookupError):
+        if os.getpgid(proc.pid) == proc.pid:
             os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
+
+
+def stop(proc: subprocess.Popen[bytes], sig: int = signal.SIGTERM, timeout: float = 30) -> int:
+    """`sig` (a worker finishes or returns its jobs), then SIGKILL after `timeout` s."""
+    if proc.poll() is None:
+        _signal(proc, sig)
         try:
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            _signal(proc, signal.SIGKILL)
             proc.wait(10)
     return int(proc.returncode)
 
