@@ -322,8 +322,8 @@ async function runView(ctx, runId) {
       el("label", { class: "field" }, "trajectory", trajSelect), replayBox),
     el("section", { class: "card" }, el("h2", {}, "Validation"), validationBox));
 
-  async function renderHead() {
-    const workers = await liveWorkers();
+  let workers = await liveWorkers(); // re-read on worker events only
+  function renderHead() {
     const last = gens[gens.length - 1];
     head.replaceChildren(el("h1", {}, `${run.name} `, statusBadge(run.status)),
       el("p", { class: "muted" }, `${exp.method.toUpperCase()}${
@@ -342,7 +342,7 @@ async function runView(ctx, runId) {
   }
   async function refreshRun() {
     run = await api(`/api/runs/${runId}`);
-    if (ctx.alive) await renderHead();
+    if (ctx.alive) renderHead();
   }
   function drawCharts() {
     const gx = (f) => gens.map((g) => [g.generation, f(g)]);
@@ -489,7 +489,7 @@ async function runView(ctx, runId) {
         el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1))))))));
   }
 
-  await renderHead();
+  renderHead();
   drawCharts();
   await Promise.all([loadBest(), loadTrajectories(), loadValidations()]);
   const shown = {}; // generation -> epoch seconds it was drawn, for those that came live
@@ -509,7 +509,7 @@ async function runView(ctx, runId) {
               : Math.min(run.best_fitness, g.best_fitness) };
     drawCharts();
     shown[g.generation] = Date.now() / 1000; // when it reached the screen (read by tests)
-    await renderHead();
+    renderHead();
     if (!best || g.best_fitness <= best.fitness) await loadBest();
     await loadTrajectories();
   });
@@ -518,7 +518,7 @@ async function runView(ctx, runId) {
     await refreshRun();
     if (s.status === "finished") { await loadValidations(); await loadTrajectories(); }
   });
-  const onWorkers = () => renderHead();
+  const onWorkers = async () => { workers = await liveWorkers(); renderHead(); };
   ctx.on("worker_joined", onWorkers);
   ctx.on("worker_left", onWorkers);
 }
