@@ -5,7 +5,13 @@
   evaluations per second with the in-process evaluator using 2 processes.
   Both on the same cores, generation 0 (warm-up) excluded, the service side
   timed from commit to commit, so dispatch, result handling, tell and the
-  database commit are all counted.
+  database commit are all counted. A run's rate is the median of its
+  generations' rates, and each side's rate the median of `repeats` runs,
+  local and service alternated. Medians, because this shared VM's speed
+  jumps: one generation now and then takes 1.5-2x as long, and whole runs
+  go at ~1,000 or ~1,350 evaluations/s; the best of N runs then compares
+  one side's fast state with the other's slow one.
+  `service_efficiency_best` is the ratio of the best runs, for comparison.
 - `dispatch_evals_per_s`: no-op evaluations per second through the pull
   queue alone (jobs of 64 individuals, 2 worker processes): the transport's
   capacity.
@@ -13,6 +19,8 @@
 
 from __future__ import annotations
 
+import itertools
+import statistics
 import tempfile
 import threading
 import time
@@ -34,11 +42,15 @@ def _port() -> int:
         return int(s.getsockname()[1])
 
 
+def _rate(generations: list[tuple[int, float]]) -> float:
+    """Median evaluations/s over (evaluations, seconds) of each generation."""
+    return float(statistics.median(n / s for n, s in generations))
+
+
 def _local_rate(exp: ExperimentConfig) -> float:
     with LocalEvaluator(exp, 2) as evaluator:
         result = evolve(exp, evaluator)
-    later = result.history[1:]
-    return sum(h.evaluations for h in later) / sum(h.seconds for h in later)
+    return _rate([(h.evaluations, h.seconds) for h in result.history[1:]])
 
 
 def _service(workers: int, body: Any) -> Any:
@@ -69,8 +81,8 @@ def _service_rate(exp: ExperimentConfig) -> float:
         run_id = coordinator.submit(exp)
         coordinator.wait(run_id)
         gens = coordinator.store.list_generations(run_id)
-        evaluations = sum(g.evaluations for g in gens[1:])
-        return evaluations / (gens[-1].committed_at - gens[0].committed_at)
+        return _rate([(g.evaluations, g.committed_at - before.committed_at)
+                      for before, g in itertools.pairwise(gens)])
 
     return float(_service(2, body))
 
@@ -104,21 +116,21 @@ def _dispatch_rate(n_items: int = 40_000, per_job: int = 64) -> float:
     return float(_service(2, body))
 
 
-def bench_service(experiment: str = "g1_stable_corner", generations: int = 10,
-                  repeats: int = 2) -> dict[str, Any]:
-    """The figures above, as a dict; each rate is the best of `repeats` runs, local and
-    service alternated (this shared VM's timings vary by ±15% from run to run). Each
-    run's rate is listed too (``*_runs_evals_per_s``)."""
+def bench_service(experiment: str = "g1_stable_corner", generations: int = 12,
+                  repeats: int = 3) -> dict[str, Any]:
+    """The figures above, as a dict; every run's rate is listed too
+    (``*_runs_evals_per_s``)."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})
     local_runs, service_runs = [], []
     for _ in range(repeats):  # alternated, so that a change of load hits both sides
         local_runs.append(_local_rate(exp))
         service_runs.append(_service_rate(exp))
-    local, service = max(local_runs), max(service_runs)
+    local, service = statistics.median(local_runs), statistics.median(service_runs)
     dispatch = _dispatch_rate()
     return {"experiment": exp.name, "population": exp.population, "generations": generations,
             "local_evals_per_s": round(local, 1), "service_evals_per_s": round(service, 1),
             "service_efficiency": round(service / local, 3),
+            "service_efficiency_best": round(max(service_runs) / max(local_runs), 3),
             "dispatch_evals_per_s": round(dispatch, 1),
             "local_runs_evals_per_s": [round(r, 1) for r in local_runs],
             "service_runs_evals_per_s": [round(r, 1) for r in service_runs]}

@@ -199,8 +199,8 @@ def register(app: typer.Typer) -> None:
     def bench_service_command(
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
         experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
-        generations: Annotated[int, typer.Option("--generations", min=2)] = 10,
-        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 2,
+        generations: Annotated[int, typer.Option("--generations", min=3)] = 12,
+        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 3,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
         from services._bench import bench_service
