@@ -10,7 +10,7 @@ loop only ever call :class:`RunEngine` and :func:`evaluate_payload`:
 
 So a run gives the same numbers whoever evaluates it. Every method of
 ExperimentConfig goes through the same facade: ``gp`` and ``gpi`` payloads
-are genomes ``{"sym": [...], "par": [[...]]}``; ``ei`` and ``idb`` payloads
+are genomes ``{"sym": [...], "params": [...]}``; ``ei`` and ``idb`` payloads
 are GA vectors ``{"genes": [df, r, tau]}``. A GPI experiment's Infotaxis
 parameters travel inside the experiment JSON (a params_file is read when
 the config is validated).
@@ -38,6 +38,7 @@ from common.evolution._parameters import format_infotaxis_genes
 from common.ga import GAConfig, GAEngine, GAState, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
     Genome,
+    GenomeError,
     GPConfig,
     GPEngine,
     PrimitiveSet,
@@ -108,18 +109,36 @@ def gp_config_of(exp: ExperimentConfig) -> GPConfig:
 
 
 def payload_of_genome(genome: Genome) -> dict[str, Any]:
-    """Compact JSON form: symbol ids and the parameter matrix (None for unused cells)."""
-    par = genome.par.astype(object)
-    par[np.isnan(genome.par)] = None  # vectorised: this runs for every individual, twice
-    return {"sym": genome.sym.tolist(), "par": par.tolist()}
+    """Compact JSON form: the symbol ids, and the values of the parameter cells the
+    symbols use, row by row (a valid genome's non-NaN cells; the primitive set says
+    which). 16 KB for a job of 64 trees, 3.5x less than a matrix with nulls, and 10x
+    faster to decode (docs/service.md)."""
+    return {"sym": genome.sym.tolist(), "params": genome.par[~np.isnan(genome.par)].tolist()}
 
 
 def genome_of_payload(pset: PrimitiveSet, payload: dict[str, Any]) -> Genome:
-    """Inverse of :func:`payload_of_genome`; raises GenomeError/ValueError when malformed."""
+    """Inverse of :func:`payload_of_genome`; raises GenomeError/ValueError when malformed.
+
+    Also reads the older form ``{"sym": [...], "par": [[...]]}`` (one row per node,
+    None for a cell it does not use), which databases written before still hold.
+    """
     sym = np.asarray(payload["sym"], dtype=np.int32)
-    cells = np.array(payload["par"], dtype=object).reshape(len(sym), pset.n_columns)
-    cells[cells == None] = np.nan  # noqa: E711 - elementwise test on an object array
-    genome = Genome(sym, cells.astype(np.float64))
+    if "params" not in payload:
+        cells = np.array(payload["par"], dtype=object).reshape(len(sym), pset.n_columns)
+        cells[cells == None] = np.nan  # noqa: E711 - elementwise test on an object array
+        genome = Genome(sym, cells.astype(np.float64))
+    else:
+        if sym.ndim != 1 or sym.size == 0 or sym.min() < 0 or sym.max() >= len(pset.symbols):
+            raise GenomeError(f"sym must be a non-empty list of symbol ids in "
+                              f"[0, {len(pset.symbols)})")
+        used = pset.used_columns()[sym]
+        values = np.asarray(payload["params"], dtype=np.float64)
+        if values.shape != (int(used.sum()),):
+            raise GenomeError(f"params has {values.size} values, the symbols use "
+                              f"{int(used.sum())} parameters")
+        par = np.full(used.shape, np.nan)
+        par[used] = values
+        genome = Genome(sym, par)
     validate(pset, genome)
     return genome
 
