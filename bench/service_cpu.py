@@ -82,44 +82,30 @@ def _local(exp: Any) -> dict[str, Any]:
 
 
 def _service(exp: Any) -> dict[str, Any]:
-    import tempfile
-    from pathlib import Path
-
-    from services._bench import _port
-    from services.coordinator import Coordinator
-    from services.store import open_store
-    from workers import start_worker_processes
+    from services._bench import _service as with_service
 
     last = exp.generations - 1
     snaps: dict[int, Snapshot] = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        endpoint = f"tcp/127.0.0.1:{_port()}"
-        coordinator = Coordinator(open_store(Path(tmp) / "cpu.db"), listen=endpoint)
-        coordinator.start()
-        procs = start_worker_processes(endpoint, 2, log_level="WARNING")
-        try:
-            while coordinator.worker_processes() < 2:
-                time.sleep(0.1)
-            pids = [os.getpid(), *(p.pid for p in procs if p.pid)]
-            labels = {os.getpid(): "coordinator",
-                      **{pid: f"worker{k}" for k, pid in enumerate(pids[1:])}}
-            commit = coordinator.store.commit_generation
 
-            def timed_commit(record: Any, *args: Any) -> None:
-                commit(record, *args)
-                if record.generation in (1, last):
-                    snaps[record.generation] = _snapshot(pids)
+    def body(coordinator: Any) -> dict[str, Any]:
+        workers = [p.pid for p in multiprocessing.active_children() if p.pid]
+        pids = [os.getpid(), *workers]
+        labels = {os.getpid(): "coordinator",
+                  **{pid: f"worker{k}" for k, pid in enumerate(workers)}}
+        commit = coordinator.store.commit_generation
 
-            coordinator.store.commit_generation = timed_commit  # type: ignore[method-assign,assignment]
-            coordinator.wait(coordinator.submit(exp))
-        finally:
-            for p in procs:
-                p.terminate()
-            for p in procs:
-                p.join(30)
-            coordinator.close()
-    return _report("service", snaps[1], snaps[last], last - 1, labels,
-                   exp.population * (last - 1))
+        def timed_commit(record: Any, *args: Any) -> None:
+            commit(record, *args)
+            if record.generation in (1, last):
+                snaps[record.generation] = _snapshot(pids)
+
+        coordinator.store.commit_generation = timed_commit
+        coordinator.wait(coordinator.submit(exp))
+        return _report("service", snaps[1], snaps[last], last - 1, labels,
+                       exp.population * (last - 1))
+
+    report: dict[str, Any] = with_service(2, body)
+    return report
 
 
 def main() -> None:

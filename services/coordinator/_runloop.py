@@ -47,7 +47,7 @@ class JobSizing:
 
     Each job takes 1/(2·P) of the individuals not yet cut (P: live worker
     processes), 4..64 of them. The first jobs are big, so a generation costs
-    few round trips (16 jobs for 500 individuals on 2 processes, against 24
+    few round trips (17 jobs for 500 individuals on 2 processes, against 24
     of equal size before); the last ones are small, so the workers finish a
     generation within a few episodes of each other.
     """
