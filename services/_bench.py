@@ -117,7 +117,7 @@ def _dispatch_rate(n_items: int = 40_000, per_job: int = 64) -> float:
 
 
 def bench_service(experiment: str = "g1_stable_corner", generations: int = 12,
-                  repeats: int = 3) -> dict[str, Any]:
+                  repeats: int = 5) -> dict[str, Any]:
     """The figures above, as a dict; every run's rate is listed too
     (``*_runs_evals_per_s``)."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})

@@ -200,7 +200,7 @@ def register(app: typer.Typer) -> None:
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
         experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
         generations: Annotated[int, typer.Option("--generations", min=3)] = 12,
-        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 3,
+        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
         from services._bench import bench_service
