@@ -149,13 +149,6 @@ def payload_sha256(payload: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _canonical(values: np.ndarray) -> np.ndarray:
-    """float64 values with every NaN as the same NaN (bit for bit)."""
-    values = np.asarray(values, dtype=np.float64)
-    nan = np.isnan(values)
-    return np.where(nan, np.nan, values) if nan.any() else values
-
-
 @lru_cache(maxsize=16)
 def _context(exp_json: str) -> tuple[ExperimentConfig, PrimitiveSet, Scenario]:
     exp = ExperimentConfig.model_validate_json(exp_json)
@@ -274,12 +267,14 @@ class RunEngine:
         return np.array([len(g) for g in state.population], dtype=np.int64)
 
     def genotype_keys(self, state: Any) -> list[bytes]:
-        """One key per surviving individual; two keys are equal exactly when the two
-        payloads are (so when their reprs are): float64 bits, NaN (a payload's None)
-        made canonical. 2 ms for 500 trees instead of 12 for their payloads' reprs."""
+        """One key per surviving individual, equal exactly when the two payloads are:
+        the bytes of what :func:`payload_of_genome` writes (symbol ids, then the used
+        parameter values; a NaN's bits never count) or of the GA genes. 2 ms for 500
+        trees instead of 12 for their payloads' reprs."""
         if isinstance(state, GAState):
-            return [_canonical(row).tobytes() for row in np.asarray(state.population)]
-        return [g.sym.tobytes() + _canonical(g.par).tobytes() for g in state.population]
+            return [np.asarray(row, dtype=np.float64).tobytes()
+                    for row in np.asarray(state.population)]
+        return [g.sym.tobytes() + g.par[~np.isnan(g.par)].tobytes() for g in state.population]
 
     def size(self, payload: dict[str, Any]) -> int:
         """Nodes of a tree; genes of a GA vector."""
