@@ -89,7 +89,7 @@ class Catalog:
         """Every bundled experiment with what a list needs to tell them apart."""
         out = []
         for name in self.experiment_names():
-            exp = self.experiment(name)
+            exp = load_experiment(name)
             out.append({"name": name, "description": exp.description,
                         "method": exp.method, "algorithm": exp.algorithm,
                         "environment": exp.environment, "start": exp.start,
