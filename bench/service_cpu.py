@@ -82,12 +82,12 @@ def _local(exp: Any) -> dict[str, Any]:
 
 
 def _service(exp: Any) -> dict[str, Any]:
-    from services._bench import _service as with_service
+    from services._bench import service_stack
 
     last = exp.generations - 1
     snaps: dict[int, Snapshot] = {}
 
-    def body(coordinator: Any) -> dict[str, Any]:
+    with service_stack(2) as coordinator:
         workers = [p.pid for p in multiprocessing.active_children() if p.pid]
         pids = [os.getpid(), *workers]
         labels = {os.getpid(): "coordinator",
@@ -101,11 +101,8 @@ def _service(exp: Any) -> dict[str, Any]:
 
         coordinator.store.commit_generation = timed_commit
         coordinator.wait(coordinator.submit(exp))
-        return _report("service", snaps[1], snaps[last], last - 1, labels,
-                       exp.population * (last - 1))
-
-    report: dict[str, Any] = with_service(2, body)
-    return report
+    return _report("service", snaps[1], snaps[last], last - 1, labels,
+                   exp.population * (last - 1))
 
 
 def main() -> None:

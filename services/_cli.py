@@ -199,15 +199,18 @@ def register(app: typer.Typer) -> None:
     def bench_service_command(
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
         experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
-        generations: Annotated[int, typer.Option("--generations", min=3)] = 12,
-        repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
+        generations: Annotated[int, typer.Option(
+            "--generations", min=3, help="generations per run (generation 0 is not timed)")] = 8,
+        rounds: Annotated[int, typer.Option(
+            "--rounds", min=1, help="paired rounds: one local and one service run each")] = 10,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
         from services._bench import bench_service
 
-        result = bench_service(experiment, generations, repeats)
+        result = bench_service(experiment, generations, rounds)
+        width = max(map(len, result))
         for key, value in result.items():
-            typer.echo(f"{key:28s} {value}")
+            typer.echo(f"{key:{width}s} {value}")
         if as_json:
             typer.echo(json.dumps(result))
 
