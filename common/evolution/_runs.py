@@ -20,12 +20,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zlib
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
-import pydantic_core
 
 from common.config import ExperimentConfig, load_environment
 from common.controllers._compile import (
@@ -45,7 +43,7 @@ from common.gp import (
     osl_primitives,
     render,
     state_from_bytes,
-    state_to_json,
+    state_to_bytes,
     validate,
 )
 from common.infotaxis import PlumeModel
@@ -219,17 +217,10 @@ class RunEngine:
         return self.engine.tell(state, fitness)
 
     def dumps(self, state: Any) -> bytes:
-        """The state as bytes; :meth:`loads` gives it back exactly.
-
-        A GP state is the zlib-compressed JSON of ``state_to_json``: the format of
-        ``state_to_bytes`` (``state_from_bytes`` reads both), but encoded by
-        pydantic-core and compressed at level 1, 6 ms instead of 20 for 1,000
-        genomes. The coordinator stores one after every generation; the blob is
-        ~20% larger.
-        """
+        """The state as bytes; :meth:`loads` gives it back exactly (older blobs too)."""
         if self.ga is not None:
             return ga_state_to_bytes(state)
-        return zlib.compress(pydantic_core.to_json(state_to_json(self.pset, state)), 1)
+        return state_to_bytes(self.pset, state)
 
     def loads(self, data: bytes) -> Any:
         if self.ga is not None:

@@ -73,7 +73,7 @@ def test_non_finite_fitness_survives_serialisation() -> None:
     fit = problem.evaluate(engine.ask(state))
     fit[0], fit[1] = np.inf, np.nan
     state = engine.tell(state, fit)
-    blob = state_to_bytes(problem.pset, state)  # strict JSON inside (allow_nan=False)
+    blob = state_to_bytes(problem.pset, state)
     back = state_from_bytes(problem.pset, blob)
     assert back.fitness[0] == np.inf and back.fitness[1] == np.inf  # NaN is told as +inf
     assert _same(back, state)

@@ -7,6 +7,7 @@ each is compared here with the straightforward payload-based reference.
 
 from __future__ import annotations
 
+import io
 import json
 import zlib
 from typing import Any
@@ -16,7 +17,7 @@ import pytest
 
 from common.config import load_experiment
 from common.evolution import RunEngine, generation_stats
-from common.gp import Genome, state_from_bytes, state_to_bytes, state_to_json
+from common.gp import Genome, state_from_bytes, state_to_json
 
 
 def _states(name: str, tells: int = 3) -> tuple[RunEngine, list[Any]]:
@@ -78,17 +79,70 @@ def test_duplicates_count_once_and_signed_zeros_twice() -> None:
     assert generation_stats(engine, crafted, 0, 5, 0.0).diversity == 3 / 5
 
 
-def test_engine_state_blob_reads_back_exactly_in_the_old_format() -> None:
+def _format1_blob(engine: RunEngine, state: Any) -> bytes:
+    """A blob as written before format 2: zlib-compressed strict JSON."""
+    return zlib.compress(json.dumps(state_to_json(engine.pset, state), allow_nan=False).encode())
+
+
+def _same_state(a: Any, b: Any, engine: RunEngine) -> None:
+    assert state_to_json(engine.pset, a) == state_to_json(engine.pset, b)
+    np.testing.assert_array_equal(a.fitness, b.fitness)
+    assert all(np.array_equal(x.par, y.par, equal_nan=True)
+               for x, y in zip(a.population + a.pending, b.population + b.pending, strict=True))
+
+
+def test_engine_state_blob_reads_back_exactly_and_old_blobs_too() -> None:
     engine, states = _states("g1_stable_corner")
     state = states[-1]
+    assert np.isnan(state.fitness).any() or np.isinf(state.fitness).any()
     blob = engine.dumps(state)
-    assert json.loads(zlib.decompress(blob)) == json.loads(zlib.decompress(
-        state_to_bytes(engine.pset, state)))  # same JSON as the original encoder's
+    assert blob[:4] == b"PK\x03\x04"  # format 2: an .npz archive
     for restored in (engine.loads(blob), state_from_bytes(engine.pset, blob),
-                     engine.loads(state_to_bytes(engine.pset, state))):  # old blobs too
-        assert state_to_json(engine.pset, restored) == state_to_json(engine.pset, state)
-        np.testing.assert_array_equal(restored.fitness, state.fitness)
+                     engine.loads(_format1_blob(engine, state))):  # format-1 blobs still read
+        _same_state(restored, state, engine)
+    assert engine.dumps(engine.loads(blob)) == blob  # the encoding is a function of the state
     # and the run continues identically from the restored state
     fitness = np.linspace(0.0, 1.0, len(engine.ask(state)))
     after = engine.tell(engine.loads(blob), fitness)
     assert engine.ask(after) == engine.ask(engine.tell(state, fitness))
+
+
+def test_a_state_with_nothing_pending_round_trips() -> None:
+    engine, states = _states("g1_stable_corner", tells=1)
+    empty = type(states[0])(**{**states[0].__dict__, "pending": ()})
+    _same_state(engine.loads(engine.dumps(empty)), empty, engine)
+
+
+def _rewrite(blob: bytes, **changes: np.ndarray) -> bytes:
+    with np.load(io.BytesIO(blob)) as arrays:
+        content = {k: arrays[k] for k in arrays.files}
+    content.update(changes)
+    for key in [k for k, v in changes.items() if v.size == 0 and v.dtype == np.bool_]:
+        del content[key]  # an empty bool array means: drop that member
+    out = io.BytesIO()
+    np.savez(out, **content)
+    return out.getvalue()
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"population_sizes": np.array([1, 2, 3], np.int32)}, "genome sizes add up to 6"),
+    ({"pending_sym": np.array([99], np.uint8)}, "pending: genome sizes add up to"),
+    ({"fitness": np.zeros(3)}, "3 fitness values for 60 genomes"),
+    ({"population_par": np.zeros(2)}, "population: 2 parameter values, the symbols need"),
+    ({"pending_sizes": np.zeros(0, np.bool_)}, "lacks 'pending_sizes"),
+])
+def test_a_damaged_blob_is_refused_saying_what_is_wrong(change: dict[str, np.ndarray],
+                                                          message: str) -> None:
+    engine, states = _states("g1_stable_corner", tells=1)
+    with pytest.raises(ValueError, match=message):
+        engine.loads(_rewrite(engine.dumps(states[0]), **change))
+
+
+def test_a_truncated_blob_or_another_psets_blob_is_refused() -> None:
+    engine, states = _states("g1_stable_corner", tells=1)
+    blob = engine.dumps(states[0])
+    with pytest.raises(ValueError, match="damaged"):
+        engine.loads(blob[: len(blob) // 2])
+    other = RunEngine(load_experiment("gpi_short"))  # GPInfotaxis: another primitive set
+    with pytest.raises(ValueError, match="state is for primitive set 'osl', not 'osl_infotaxis'"):
+        other.loads(blob)
