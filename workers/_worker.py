@@ -5,8 +5,11 @@ declares its liveliness token, warms the numba kernels, then runs three
 threads: a fetcher that long-polls `jobs/next` to keep up to `prefetch` jobs
 waiting locally, the main thread evaluating them one after the other, and a
 sender delivering results to `jobs/result` (retrying while the router is
-away). Environment instances are generated locally from (config, seed) and
-kept in an LRU cache: plumes never cross the network.
+away). A result goes with the fetcher's next poll instead when that poll is
+about to go (prefetched jobs fill every slot, and taking one frees the fetcher):
+one query per job instead of two. Environment instances are generated
+locally from (config, seed) and kept in an LRU cache: plumes never cross the
+network.
 
 SIGTERM / SIGINT: stop fetching, finish the job being evaluated, give the
 prefetched ones back (`released`), send everything, exit 0.
@@ -53,8 +56,9 @@ class Worker:
                  zenoh_config: str | None = None) -> None:
         self.keys = Keys(prefix)
         self.worker_id = worker_id or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:4]}"
-        self.hello = encode(Hello(worker_id=self.worker_id, host=socket.gethostname(),
-                                  pid=os.getpid(), processes=processes))
+        self._hello = Hello(worker_id=self.worker_id, host=socket.gethostname(),
+                            pid=os.getpid(), processes=processes)
+        self.hello = encode(self._hello)
         self.connect = connect
         self.zenoh_config = zenoh_config
         self.prefetch = prefetch
@@ -62,6 +66,8 @@ class Worker:
         self.jobs: queue.Queue[JobMessage] = queue.Queue()
         self.slots = threading.Semaphore(prefetch)  # jobs the fetcher may hold unstarted
         self.outbox: queue.Queue[ResultMessage | None] = queue.Queue()
+        self._riders: list[ResultMessage] = []  # results to hand back with the next poll
+        self._riders_lock = threading.Lock()
         self.stopping = threading.Event()
         self.evaluations = 0
         self.session = self._open()
@@ -94,12 +100,18 @@ class Worker:
                 self.jobs.put(job)
 
     def _poll(self) -> JobMessage | None:
+        with self._riders_lock:
+            riders, self._riders = self._riders, []
+        payload = (encode(self._hello.model_copy(update={"results": riders})) if riders
+                   else self.hello)
+        delivered = False  # whether the coordinator took the poll, and so the riders
         try:
-            replies = self.session.get(self.keys.next_job, payload=self.hello,
+            replies = self.session.get(self.keys.next_job, payload=payload,
                                        timeout=self.poll_timeout_s)
             for reply in replies:
-                if reply.ok is None:
+                if reply.ok is None:  # refused: a rider was ignored, or the router is odd
                     continue
+                delivered = True
                 data = reply.ok.payload.to_bytes()
                 if data:
                     return decode(JobMessage, data)
@@ -108,6 +120,10 @@ class Worker:
         except Exception as err:  # router away: the session reconnects by itself
             log.warning("poll failed: %s", err)
             time.sleep(0.5)
+        finally:
+            if not delivered:  # the result key retries them (a repeat is ignored there)
+                for result in riders:
+                    self.outbox.put(result)
         return None
 
     # -- sending ----------------------------------------------------------------------
@@ -152,6 +168,16 @@ class Worker:
         return ResultMessage(job_id=job.job_id, attempt=job.attempt, worker_id=self.worker_id,
                              results=results, seconds=time.perf_counter() - t0)
 
+    def _hand_back(self, result: ResultMessage) -> None:
+        """With the next poll if one is about to go, else now on the result key."""
+        if self.jobs.qsize() >= self.prefetch and not self.stopping.is_set():
+            # every slot is held by a waiting job, so the fetcher is not in a poll; the next
+            # loop takes a job and frees a slot, and the fetcher polls right then
+            with self._riders_lock:
+                self._riders.append(result)
+        else:  # the fetcher is in a held poll or stopping: don't wait for it
+            self.outbox.put(result)
+
     def run(self) -> None:
         fetcher = threading.Thread(target=self._fetch_loop, name="fetch", daemon=True)
         sender = threading.Thread(target=self._send_loop, name="send", daemon=True)
@@ -164,8 +190,12 @@ class Worker:
             except queue.Empty:
                 continue
             self.slots.release()  # fetch the next one while this one is evaluated
-            self.outbox.put(self.evaluate(job))
+            self._hand_back(self.evaluate(job))
         fetcher.join(timeout=self.poll_timeout_s + 1)
+        with self._riders_lock:  # results left without a poll to ride on
+            for result in self._riders:
+                self.outbox.put(result)
+            self._riders = []
         while True:  # give back what was fetched but not started
             try:
                 self._release(self.jobs.get_nowait())

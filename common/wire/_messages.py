@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 __all__ = [
     "MAX_MESSAGE_BYTES",
@@ -37,16 +37,6 @@ class WireError(ValueError):
 
 class _Message(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, ser_json_inf_nan="constants")
-
-
-class Hello(_Message):
-    """A worker asking for work (the payload of its long-poll)."""
-
-    protocol: int = PROTOCOL
-    worker_id: Annotated[str, Field(pattern=_ID)]
-    host: Annotated[str, Field(max_length=256)] = ""
-    pid: int = 0
-    processes: Annotated[int, Field(ge=1, le=4096)] = 1
 
 
 class JobItem(_Message):
@@ -84,6 +74,31 @@ class ResultMessage(_Message):
     seconds: Annotated[float, Field(ge=0)] = 0.0
     released: bool = False  # the worker gives the job back without evaluating it
     error: str | None = None
+
+
+class Hello(_Message):
+    """A worker asking for work (the payload of its long-poll).
+
+    ``results`` are the worker's finished jobs handed back with the poll, so
+    that a job costs one query instead of two; each must be the poller's own
+    (same ``worker_id``). A result that cannot ride along (no poll is about to
+    go) is sent on the result key instead.
+    """
+
+    protocol: int = PROTOCOL
+    worker_id: Annotated[str, Field(pattern=_ID)]
+    host: Annotated[str, Field(max_length=256)] = ""
+    pid: int = 0
+    processes: Annotated[int, Field(ge=1, le=4096)] = 1
+    results: Annotated[list[ResultMessage], Field(max_length=64)] = []
+
+    @model_validator(mode="after")
+    def _own_results(self) -> Hello:
+        for r in self.results:
+            if r.worker_id != self.worker_id:
+                raise ValueError(f"result for job {r.job_id} is from worker {r.worker_id!r}, "
+                                 f"the poll from {self.worker_id!r}")
+        return self
 
 
 def encode(message: BaseModel) -> bytes:

@@ -238,6 +238,7 @@ class Coordinator:
         with self._lock:
             workers = {k: dict(v) for k, v in self._workers.items()}
         return {"dispatcher": self.dispatcher.snapshot(), "workers": workers,
-                "bad_messages": self.transport.bad_messages}
+                "bad_messages": self.transport.bad_messages,
+                "results_by_path": dict(self.transport.results_by_path)}
 
 

@@ -2,13 +2,15 @@
 
 One session, either the embedded router (listening on loopback by default)
 or a client of a standalone router. It declares two queryables, `jobs/next`
-(workers' long-polls) and `jobs/result`, and a liveliness subscriber on
-`workers/*`. Every incoming message is decoded and validated first; a bad
-one is logged, counted and answered with an error, and reaches nothing else.
+(workers' long-polls, which may carry the results of their finished jobs)
+and `jobs/result`, and a liveliness subscriber on `workers/*`. Every
+incoming message is decoded and validated first; a bad one is logged,
+counted and answered with an error, and reaches nothing else.
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import logging
 import threading
@@ -50,6 +52,8 @@ class CoordinatorTransport:
         self._on_left = on_worker_left or (lambda w: None)
         config = client_config(connect) if connect else router_config(listen or
                                                                      "tcp/127.0.0.1:7447")
+        self.bad_messages = 0
+        self.results_by_path = collections.Counter[str]()  # accepted results: "poll", "result_key"
         self.session = self._open(config, config_file)
         cb = zenoh.handlers.Callback
         self._next = self.session.declare_queryable(keys.next_job, cb(self._on_next,
@@ -58,7 +62,6 @@ class CoordinatorTransport:
                                                                       indirect=False))
         self._live = self.session.liveliness().declare_subscriber(
             keys.workers, cb(self._on_liveliness, indirect=False), history=True)
-        self.bad_messages = 0
         self._stop = threading.Event()
         self._reaper = threading.Thread(target=self._reap, name="reaper", daemon=True)
         self._reaper.start()
@@ -82,6 +85,12 @@ class CoordinatorTransport:
         except WireError as err:
             self._bad(query, err)
             return
+        for result in hello.results:  # finished jobs handed back with the poll
+            ack = self.dispatcher.result(result)
+            if ack != "ok":  # no poll is held for it: the worker resends on the result key
+                _reply_err(query, f"result for {result.job_id}: {ack}")
+                return
+            self.results_by_path["poll"] += 1
         self._on_hello(hello)
 
         def answer(data: bytes, q: zenoh.Query = query) -> None:
@@ -100,6 +109,8 @@ class CoordinatorTransport:
             self._bad(query, err)
             return
         ack = self.dispatcher.result(message)
+        if ack == "ok":
+            self.results_by_path["result_key"] += 1
         try:
             query.reply(self.keys.result, ack.encode())
             query.drop()
@@ -116,11 +127,7 @@ class CoordinatorTransport:
     def _bad(self, query: zenoh.Query, err: Exception) -> None:
         self.bad_messages += 1
         log.warning("dropped a malformed message on %s: %s", query.key_expr, err)
-        try:
-            query.reply_err(f"rejected: {err}".encode()[:512])
-            query.drop()
-        except Exception:
-            pass
+        _reply_err(query, f"rejected: {err}")
 
     def _reap(self) -> None:
         while not self._stop.wait(0.1):
@@ -140,6 +147,14 @@ class CoordinatorTransport:
             with contextlib.suppress(Exception):
                 handle.undeclare()
         self.session.close()
+
+
+def _reply_err(query: zenoh.Query, text: str) -> None:
+    try:
+        query.reply_err(text.encode()[:512])
+        query.drop()
+    except Exception as exc:  # the sender went away
+        log.debug("error reply failed: %s", exc)
 
 
 def _payload(query: zenoh.Query) -> bytes | None:

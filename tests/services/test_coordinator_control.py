@@ -93,3 +93,19 @@ def test_generation_events_follow_their_commits(tmp_path: Path, live: Coordinato
     for g in range(4):
         indices = sorted(i for j in jobs if j.generation == g for i in j.indices)
         assert indices == list(range(len(live.store.list_individuals(run_id, g))))
+
+
+def test_results_ride_on_the_workers_polls(tmp_path: Path, live: Coordinator) -> None:
+    """A job costs one query: its result comes with the worker's next poll, except
+    when no poll is about to go (the last job a worker holds in a generation)."""
+    path = write_experiment(tmp_path, name="riders", population=120, generations=4)
+    reference = local_reference(path)
+    run_id = live.submit(load_experiment(path))
+    assert live.wait(run_id, timeout=300).status == "finished"
+    jobs = live.store.list_jobs(run_id)
+    by_path = live.snapshot()["results_by_path"]
+    assert sum(by_path.values()) == len(jobs) and all(j.state == "done" for j in jobs)
+    assert by_path.get("result_key", 0) <= 4 * 2  # at most ~1 per generation (+ slack)
+    assert by_path["poll"] >= len(jobs) - 8 and by_path["poll"] > 3 * 4
+    best = [g.best_fitness for g in live.store.list_generations(run_id)]
+    assert best == reference["best_fitness"]

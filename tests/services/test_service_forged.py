@@ -10,6 +10,7 @@ import zenoh
 
 from common.wire import (
     MAX_MESSAGE_BYTES,
+    Hello,
     ItemResult,
     Keys,
     ResultMessage,
@@ -68,14 +69,31 @@ def test_forged_results_are_dropped_and_the_run_is_unchanged(tmp_path: Path) -> 
             replies["impostor"] = _send(session, keys.result, encode(ResultMessage(
                 job_id=job_id, attempt=attempt, worker_id="mallory", results=bogus)))
             replies["bad_poll"] = _send(session, keys.next_job, b"\x01\x02")
+            # results riding on a poll: another worker's, an unknown job's, an impostor's
+            theirs = ResultMessage(job_id=job_id, attempt=attempt, worker_id="eve",
+                                   results=bogus)
+            replies["poll_theirs"] = _send(session, keys.next_job, encode(Hello(
+                worker_id="mallory")).replace(b'"results":[]',
+                                              b'"results":[' + encode(theirs) + b"]"))
+            replies["poll_unknown"] = _send(session, keys.next_job, encode(Hello(
+                worker_id="mallory", results=[ResultMessage(
+                    job_id="no.such.job", attempt=1, worker_id="mallory", results=bogus)])))
+            replies["poll_impostor"] = _send(session, keys.next_job, encode(Hello(
+                worker_id="mallory", results=[ResultMessage(
+                    job_id=job_id, attempt=attempt, worker_id="mallory", results=bogus)])))
             time.sleep(0.5)
         assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
     finally:
         stop(up)
-    for name in ("garbage", "oversized", "schema", "bad_poll"):
+    for name in ("garbage", "oversized", "schema", "bad_poll", "poll_theirs"):
         assert replies[name] and replies[name][0].startswith("error: rejected"), (name, replies)
     for name in ("unknown", "stale", "impostor"):
         assert replies[name] and replies[name][0].startswith("ignored"), (name, replies)
+    # an ignored rider is refused with its reason, and no poll is held (no job handed out)
+    assert replies["poll_unknown"] == [
+        "error: result for no.such.job: ignored: unknown or finished job"]
+    assert len(replies["poll_impostor"]) == 1, replies
+    assert replies["poll_impostor"][0].startswith(f"error: result for {job_id}: ignored")
     (summary,) = last_json(tmp_path / "up.out")
     assert summary["status"] == "finished"
     assert min(summary["best_fitness"]) > -1e8  # no forged fitness got in

@@ -48,3 +48,25 @@ def test_oversized_messages_are_refused_before_parsing() -> None:
         decode(Hello, b" " * (MAX_MESSAGE_BYTES + 1))
     with pytest.raises(WireError, match="empty"):
         decode(Hello, None)
+
+
+def test_a_poll_carries_its_workers_finished_jobs() -> None:
+    results = [ResultMessage(job_id=f"r1.0.{k}.ab", attempt=1, worker_id="w-1",
+                             results=[ItemResult(index=k, fitness=0.5 * k)]) for k in range(3)]
+    hello = Hello(worker_id="w-1", processes=2, results=results)
+    back = decode(Hello, encode(hello))
+    assert back == hello and [r.results[0].fitness for r in back.results] == [0.0, 0.5, 1.0]
+    assert decode(Hello, encode(Hello(worker_id="w-1"))).results == []
+
+
+def test_a_poll_carrying_another_workers_result_or_too_many_is_refused() -> None:
+    other = ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-2")
+    data = encode(Hello(worker_id="w-1")).replace(b'"results":[]',
+                                                  b'"results":[' + encode(other) + b"]")
+    with pytest.raises(WireError, match="from worker 'w-2', the poll from 'w-1'"):
+        decode(Hello, data)
+    mine = encode(ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-1"))
+    data = encode(Hello(worker_id="w-1")).replace(b'"results":[]',
+                                                  b'"results":[' + b",".join([mine] * 65) + b"]")
+    with pytest.raises(WireError, match="results"):
+        decode(Hello, data)
