@@ -24,7 +24,7 @@ from scipy.spatial.distance import pdist
 from common.config import EnvironmentConfig
 from common.controllers._compile import CompiledController
 from common.controllers._episode import EpisodeResult, run_episode
-from common.controllers._fitness import FitnessName, TeamRule, episode_fitness, fitness_terms
+from common.controllers._fitness import FitnessName, TeamRule, fitness_of_terms, fitness_terms
 from common.sim import cached_instance, derive_seed, start_poses
 
 __all__ = [
@@ -67,13 +67,14 @@ class EvaluationOutcome:
     metrics: list[dict[str, float]] = field(default_factory=list)
 
 
-def _metrics(res: EpisodeResult, scenario: Scenario, rule: TeamRule,
-             fitness: float) -> dict[str, float]:
-    out = {"fitness": fitness, "success": float(res.success_all if rule == "all"
-                                                else res.success_any),
+def _scored(res: EpisodeResult, scenario: Scenario, rule: TeamRule) -> dict[str, float]:
+    """One episode's metrics, its fitness first (the fitness terms computed once)."""
+    terms = fitness_terms(res, scenario.environment, rule)
+    out = {"fitness": fitness_of_terms(terms, scenario.fitness),
+           "success": float(res.success_all if rule == "all" else res.success_any),
            "time_s": res.search_time_s(rule),
            "distance_m": float(np.mean(res.final_distance_m))}
-    out.update(fitness_terms(res, scenario.environment, rule))
+    out.update(terms)
     return out
 
 
@@ -85,11 +86,10 @@ def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generat
     values, metrics = [], []
     for e in range(scenario.evaluations):
         rng = np.random.default_rng([run_seed, generation, individual, e])
-        poses = start_poses(env, scenario.start, e, scenario.robots, rng)
+        poses = start_poses(env, scenario.start, e, scenario.robots, rng, instance.world)
         res = run_episode(ctl, instance, poses, derive_seed(run_seed, generation, individual, e))
-        f = episode_fitness(res, scenario.fitness, env, "all")
-        values.append(f)
-        metrics.append(_metrics(res, scenario, "all", f))
+        metrics.append(_scored(res, scenario, "all"))
+        values.append(metrics[-1]["fitness"])
     return EvaluationOutcome(float(np.mean(values)), metrics)
 
 
@@ -118,11 +118,11 @@ def validate(ctl: CompiledController, scenario: Scenario, instances: int = 30,
     episodes, trajs, durations = [], [], []
     for k in range(instances):
         rng = np.random.default_rng([VALIDATION_TAG, k])
-        poses = start_poses(env, scenario.start, k, scenario.robots, rng)
-        res = run_episode(ctl, cached_instance(env, k), poses, derive_seed(VALIDATION_TAG, k),
+        instance = cached_instance(env, k)
+        poses = start_poses(env, scenario.start, k, scenario.robots, rng, instance.world)
+        res = run_episode(ctl, instance, poses, derive_seed(VALIDATION_TAG, k),
                           stop_on_first=True, record=True)
-        f = episode_fitness(res, scenario.fitness, env, "any")
-        episodes.append(_metrics(res, scenario, "any", f))
+        episodes.append(_scored(res, scenario, "any"))
         if res.success_any:
             durations.append(res.search_time_s("any"))
         assert res.trajectory is not None

@@ -25,7 +25,8 @@ import numpy as np
 from common.config import EnvironmentConfig
 from common.controllers._episode import EpisodeResult
 
-__all__ = ["FITNESS_NAMES", "FitnessName", "TeamRule", "episode_fitness", "fitness_terms"]
+__all__ = ["FITNESS_NAMES", "FitnessName", "TeamRule", "episode_fitness", "fitness_of_terms",
+           "fitness_terms"]
 
 FitnessName = Literal["F1", "F2", "F3"]
 TeamRule = Literal["all", "any"]
@@ -55,7 +56,11 @@ def fitness_terms(res: EpisodeResult, config: EnvironmentConfig,
 def episode_fitness(res: EpisodeResult, name: FitnessName, config: EnvironmentConfig,
                     team_rule: TeamRule = "all") -> float:
     """F1, F2 or F3 of one evaluation."""
-    k = fitness_terms(res, config, team_rule)
+    return fitness_of_terms(fitness_terms(res, config, team_rule), name)
+
+
+def fitness_of_terms(k: dict[str, float], name: FitnessName) -> float:
+    """F1, F2 or F3 from the terms :func:`fitness_terms` gives."""
     f = k["d_over_D"] + k["t_over_T"]
     if name == "F1":
         return f

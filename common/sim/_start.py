@@ -7,6 +7,7 @@ import numpy as np
 from common.config import ConfigError, EnvironmentConfig, Rect
 from common.sim._generate import make_world
 from common.sim._geometry import clearance
+from common.sim._tape import World
 
 __all__ = ["start_poses", "start_rect"]
 
@@ -29,10 +30,14 @@ def start_rect(config: EnvironmentConfig, region: str, evaluation: int) -> Rect:
 
 
 def start_poses(config: EnvironmentConfig, region: str, evaluation: int, n_robots: int,
-                rng: np.random.Generator) -> np.ndarray:
-    """float64 [n_robots, 3] (x m, y m, heading rad), clear of walls and obstacles."""
+                rng: np.random.Generator, world: World | None = None) -> np.ndarray:
+    """float64 [n_robots, 3] (x m, y m, heading rad), clear of walls and obstacles.
+
+    `world` is ``make_world(config)``, given by a caller that has it (an
+    instance's): building it is most of the cost of a call.
+    """
     rect = start_rect(config, region, evaluation)
-    world = make_world(config)
+    world = make_world(config) if world is None else world
     r = config.robot.radius_m
     x_lo, x_hi = max(rect.x_min, r), min(rect.x_max, config.arena.width_m - r)
     y_lo, y_hi = max(rect.y_min, r), min(rect.y_max, config.arena.height_m - r)
