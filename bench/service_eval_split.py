@@ -1,4 +1,5 @@
-"""Where an evaluation's time goes: `python bench/service_eval_split.py [rounds] [processes]`.
+"""Where an evaluation's time goes:
+`python bench/service_eval_split.py [rounds] [processes] [warm]`.
 
 Each individual's evaluation is split into the numba episode kernel
 (`_episode_arrays`, which releases the GIL) and the Python around it
@@ -8,6 +9,11 @@ in-process pool's and the service's workers. Both stacks are started once;
 each round runs g1_stable_corner for 8 generations on each, generation 0
 excluded. Per individual, in ms. With `processes` 1, a pool of one process
 and one service worker leave a core free for the coordinator.
+
+`warm` is how the service workers warm up: `quick` (the default, what
+`plumeforge worker` does: one evaluation of quick.yaml), `same` (one
+evaluation of g1_stable_corner, as the pool's processes do), `clear` (quick,
+then its environment instance dropped) or `none`.
 
 A diagnostic: it wraps two internal functions in the evaluating processes.
 """
@@ -67,10 +73,29 @@ def pool_chunk(out: str, exp_json: str, generation: int, chunk: list[tuple[int, 
     return results
 
 
-def worker_target(out: str, connect: str, prefix: str, processes: int, **kw: Any) -> None:
+def _warm_up(how: str) -> Any:
+    import gc
+
+    import workers._worker as worker
+    from common.config import load_experiment
+    from common.evolution._local import _warm
+    from common.sim._generate import _cached
+
+    def clear() -> None:
+        worker.warm_up()
+        _cached.cache_clear()
+        gc.collect()
+
+    return {"quick": worker.warm_up, "none": lambda: None, "clear": clear,
+            "same": lambda: _warm(load_experiment("g1_stable_corner").model_dump_json())}[how]
+
+
+def worker_target(out: str, warm: str, connect: str, prefix: str, processes: int,
+                  **kw: Any) -> None:
     import workers._worker as worker
 
     _wrap_kernel()
+    setattr(worker, "warm_up", _warm_up(warm))  # noqa: B010
     evaluate = worker.Worker.evaluate
 
     def timed(self: Any, job: Any) -> Any:
@@ -107,9 +132,12 @@ def main() -> None:
 
     rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 4
     processes = int(sys.argv[2]) if len(sys.argv) > 2 else 2
+    warm = sys.argv[3] if len(sys.argv) > 3 else "quick"
+    if warm not in ("quick", "same", "clear", "none"):
+        raise SystemExit(f"warm must be quick, same, clear or none, not {warm!r}")
     exp = load_experiment("g1_stable_corner").model_copy(update={"generations": 8})
     with tempfile.TemporaryDirectory() as out:
-        setattr(pool, "worker_main", functools.partial(worker_target, out))  # noqa: B010
+        setattr(pool, "worker_main", functools.partial(worker_target, out, warm))  # noqa: B010
         with LocalEvaluator(exp, 2) as evaluator, service_stack(processes) as coordinator:
             assert evaluator._pool is not None
             evaluator._pool.shutdown()
