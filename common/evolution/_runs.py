@@ -36,11 +36,11 @@ from common.evolution._parameters import format_infotaxis_genes
 from common.ga import GAConfig, GAEngine, GAState, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
     Genome,
-    GenomeError,
     GPConfig,
     GPEngine,
     PrimitiveSet,
     osl_primitives,
+    params_matrix,
     render,
     state_from_bytes,
     state_to_bytes,
@@ -126,17 +126,7 @@ def genome_of_payload(pset: PrimitiveSet, payload: dict[str, Any]) -> Genome:
         cells[cells == None] = np.nan  # noqa: E711 - elementwise test on an object array
         genome = Genome(sym, cells.astype(np.float64))
     else:
-        if sym.ndim != 1 or sym.size == 0 or sym.min() < 0 or sym.max() >= len(pset.symbols):
-            raise GenomeError(f"sym must be a non-empty list of symbol ids in "
-                              f"[0, {len(pset.symbols)})")
-        used = pset.used_columns()[sym]
-        values = np.asarray(payload["params"], dtype=np.float64)
-        if values.shape != (int(used.sum()),):
-            raise GenomeError(f"params has {values.size} values, the symbols use "
-                              f"{int(used.sum())} parameters")
-        par = np.full(used.shape, np.nan)
-        par[used] = values
-        genome = Genome(sym, par)
+        genome = Genome(sym, params_matrix(pset, sym, payload["params"]))
     validate(pset, genome)
     return genome
 

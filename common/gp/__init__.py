@@ -17,6 +17,7 @@ from common.gp._genome import (
     genome_from_nodes,
     genome_nodes,
     genome_to_json,
+    params_matrix,
     validate,
 )
 from common.gp._gsyngp import (
@@ -75,6 +76,7 @@ __all__ = [
     "mutate_parameter",
     "node_mutation",
     "osl_primitives",
+    "params_matrix",
     "ramped_half_and_half",
     "random_tree",
     "regression_primitives",

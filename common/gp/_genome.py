@@ -27,6 +27,7 @@ __all__ = [
     "genome_from_nodes",
     "genome_nodes",
     "genome_to_json",
+    "params_matrix",
     "validate",
 ]
 
@@ -83,6 +84,24 @@ class Node:
 def depth(pset: PrimitiveSet, genome: Genome) -> int:
     """Depth of the tree (root alone = 0)."""
     return int(node_depths(genome.sym, pset.arity_array()).max())
+
+
+def params_matrix(pset: PrimitiveSet, sym: Any, values: Any) -> npt.NDArray[np.float64]:
+    """The ``par`` matrix of the nodes ``sym`` (one tree, or several back to back) from
+    the values of the cells their symbols use, row by row, as the compact forms store
+    them (payloads, engine states); NaN elsewhere. GenomeError when ``sym`` is empty or
+    holds an id outside the set, or ``values`` has the wrong count."""
+    ids = np.asarray(sym, dtype=np.int32)
+    n_sym = len(pset.symbols)
+    if ids.ndim != 1 or ids.size == 0 or ids.min() < 0 or ids.max() >= n_sym:
+        raise GenomeError(f"sym must be a non-empty list of symbol ids in [0, {n_sym})")
+    used = pset.used_columns()[ids]
+    vals = np.asarray(values, dtype=np.float64)
+    if vals.shape != (int(used.sum()),):
+        raise GenomeError(f"{vals.size} parameter values, the symbols use {int(used.sum())}")
+    par = np.full(used.shape, np.nan)
+    par[used] = vals
+    return par
 
 
 def validate(pset: PrimitiveSet, genome: Genome) -> None:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from common.gp._genome import Genome
+from common.gp._genome import Genome, GenomeError, params_matrix
 from common.gp._primitives import PrimitiveSet
 
 __all__ = ["GPState", "state_from_bytes", "state_from_json", "state_to_bytes", "state_to_json"]
@@ -86,15 +86,7 @@ def _genome_out(pset: PrimitiveSet, g: Genome) -> dict[str, Any]:
 
 
 def _genome_in(pset: PrimitiveSet, d: dict[str, Any]) -> Genome:
-    sym = np.asarray(d["s"], dtype=np.int32)
-    par = np.full((sym.shape[0], pset.n_columns), np.nan)
-    mask = pset.used_columns()[sym]
-    vals = np.asarray(d["p"], dtype=np.float64)
-    if vals.shape != (int(mask.sum()),):
-        raise ValueError(f"genome has {vals.size} parameter values, its symbols need "
-                         f"{int(mask.sum())}")
-    par[mask] = vals
-    return Genome(sym, par)
+    return Genome(np.asarray(d["s"], dtype=np.int32), params_matrix(pset, d["s"], d["p"]))
 
 
 def _rng_out(state: dict[str, Any]) -> dict[str, Any]:
@@ -166,20 +158,15 @@ def _pack(pset: PrimitiveSet, genomes: tuple[Genome, ...], name: str
 def _unpack(pset: PrimitiveSet, arrays: Any, name: str) -> tuple[Genome, ...]:
     sizes = arrays[f"{name}_sizes"].astype(np.int64)
     sym = arrays[f"{name}_sym"].astype(np.int32)
-    vals = arrays[f"{name}_par"].astype(np.float64)
     if sizes.sum() != sym.size or (sizes < 1).any():
         raise ValueError(f"{name}: genome sizes add up to {int(sizes.sum())}, "
                          f"there are {sym.size} symbols")
-    if sym.size and (sym.min() < 0 or sym.max() >= pset.used_columns().shape[0]):
-        raise ValueError(f"{name}: symbol ids outside 0..{pset.used_columns().shape[0] - 1}")
-    mask = pset.used_columns()[sym]
-    if vals.shape != (int(mask.sum()),):
-        raise ValueError(f"{name}: {vals.size} parameter values, the symbols need "
-                         f"{int(mask.sum())}")
     if not sizes.size:
         return ()
-    par = np.full((sym.size, pset.n_columns), np.nan)
-    par[mask] = vals
+    try:  # all genomes at once: their nodes are back to back
+        par = params_matrix(pset, sym, arrays[f"{name}_par"])
+    except GenomeError as err:
+        raise ValueError(f"{name}: {err}") from None
     bounds = np.cumsum(sizes)[:-1]
     return tuple(Genome(s, p) for s, p in zip(np.split(sym, bounds), np.split(par, bounds),
                                               strict=True))

@@ -128,7 +128,7 @@ def _rewrite(blob: bytes, **changes: np.ndarray) -> bytes:
     ({"population_sizes": np.array([1, 2, 3], np.int32)}, "genome sizes add up to 6"),
     ({"pending_sym": np.array([99], np.uint8)}, "pending: genome sizes add up to"),
     ({"fitness": np.zeros(3)}, "3 fitness values for 60 genomes"),
-    ({"population_par": np.zeros(2)}, "population: 2 parameter values, the symbols need"),
+    ({"population_par": np.zeros(2)}, "population: 2 parameter values, the symbols use"),
     ({"pending_sizes": np.zeros(0, np.bool_)}, "lacks 'pending_sizes"),
 ])
 def test_a_damaged_blob_is_refused_saying_what_is_wrong(change: dict[str, np.ndarray],
