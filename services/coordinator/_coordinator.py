@@ -239,6 +239,6 @@ class Coordinator:
             workers = {k: dict(v) for k, v in self._workers.items()}
         return {"dispatcher": self.dispatcher.snapshot(), "workers": workers,
                 "bad_messages": self.transport.bad_messages,
-                "results_by_path": dict(self.transport.results_by_path)}
+                "results_by_path": self.transport.results_counts()}
 
 

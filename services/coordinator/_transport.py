@@ -52,6 +52,8 @@ class CoordinatorTransport:
         self._on_left = on_worker_left or (lambda w: None)
         config = client_config(connect) if connect else router_config(listen or
                                                                      "tcp/127.0.0.1:7447")
+        # the two queryables' callbacks run on different threads: counts under a lock
+        self._count_lock = threading.Lock()
         self.bad_messages = 0
         self.results_by_path = collections.Counter[str]()  # accepted results: "poll", "result_key"
         self.session = self._open(config, config_file)
@@ -90,7 +92,7 @@ class CoordinatorTransport:
             if ack != "ok":  # no poll is held for it: the worker resends on the result key
                 _reply_err(query, f"result for {result.job_id}: {ack}")
                 return
-            self.results_by_path["poll"] += 1
+            self._count("poll")
         self._on_hello(hello)
 
         def answer(data: bytes, q: zenoh.Query = query) -> None:
@@ -110,7 +112,7 @@ class CoordinatorTransport:
             return
         ack = self.dispatcher.result(message)
         if ack == "ok":
-            self.results_by_path["result_key"] += 1
+            self._count("result_key")
         try:
             query.reply(self.keys.result, ack.encode())
             query.drop()
@@ -124,8 +126,18 @@ class CoordinatorTransport:
             log.info("worker %s left; %d job(s) re-queued", worker_id, lost)
             self._on_left(worker_id)
 
+    def results_counts(self) -> dict[str, int]:
+        """Accepted results by the path they came on ("poll", "result_key")."""
+        with self._count_lock:
+            return dict(self.results_by_path)
+
+    def _count(self, path: str) -> None:
+        with self._count_lock:
+            self.results_by_path[path] += 1
+
     def _bad(self, query: zenoh.Query, err: Exception) -> None:
-        self.bad_messages += 1
+        with self._count_lock:
+            self.bad_messages += 1
         log.warning("dropped a malformed message on %s: %s", query.key_expr, err)
         _reply_err(query, f"rejected: {err}")
 
