@@ -16,9 +16,8 @@ import itertools
 import statistics
 import sys
 import time
+from concurrent.futures import Future
 from typing import Any
-
-import numpy as np
 
 
 def _timed_chunk(exp_json: str, generation: int, chunk: list[tuple[int, Any]]
@@ -30,28 +29,31 @@ def _timed_chunk(exp_json: str, generation: int, chunk: list[tuple[int, Any]]
 
 
 def _local(exp: Any, evaluator: Any) -> list[tuple[float, float, int]]:
-    """(wall s, busy s, evaluations) per generation, the pool chunked as LocalEvaluator."""
-    from common.evolution import RunEngine, generation_stats
+    """(wall s, busy s, evaluations) per generation: `evolve` with the evaluator's own
+    chunking, each chunk timed inside its pool process."""
+    from common.evolution import evolve
 
-    engine, rows = RunEngine(exp), []
-    state = engine.init()
-    for generation in range(exp.generations):
-        t0 = time.perf_counter()
-        items = list(enumerate(engine.ask(state)))
-        n_chunks = 4 * evaluator.processes
-        futures = [evaluator._pool.submit(_timed_chunk, evaluator.exp_json, generation,
-                                          items[k::n_chunks]) for k in range(n_chunks)]
-        fitness, busy = np.empty(len(items)), 0.0
-        for future in futures:
-            results, seconds = future.result()
-            busy += seconds
-            for index, value in results:
-                fitness[index] = value
-        state = engine.tell(state, fitness)
-        generation_stats(engine, state, generation, len(items), 0.0)
-        if generation:
-            rows.append((time.perf_counter() - t0, busy, len(items)))
-    return rows
+    pool = evaluator._pool
+    submit = pool.submit
+    busy: dict[int, float] = {}
+
+    def timed_submit(fn: Any, exp_json: str, generation: int, chunk: Any) -> Future[Any]:
+        plain: Future[Any] = Future()
+
+        def strip(done: Future[Any]) -> None:
+            results, seconds = done.result()
+            busy[generation] = busy.get(generation, 0.0) + seconds
+            plain.set_result(results)
+
+        submit(_timed_chunk, exp_json, generation, chunk).add_done_callback(strip)
+        return plain
+
+    setattr(pool, "submit", timed_submit)  # noqa: B010 (a diagnostic's patch)
+    try:
+        history = evolve(exp, evaluator).history
+    finally:
+        setattr(pool, "submit", submit)  # noqa: B010
+    return [(h.seconds, busy[h.generation], h.evaluations) for h in history[1:]]
 
 
 def _service(exp: Any, coordinator: Any) -> list[tuple[float, float, int]]:
