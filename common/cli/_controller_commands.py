@@ -60,10 +60,9 @@ def simulate(
     out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
 ) -> None:
     """Run a controller once and draw its trajectories over the plume."""
-    import numpy as np
 
     from common.controllers._episode import run_episode
-    from common.sim import derive_seed, generate_instance, plume_maps, start_poses
+    from common.sim import episode_start, generate_instance, plume_maps
     from common.viz import plot_plume
 
     pset, genome = _controller(controller)
@@ -71,9 +70,9 @@ def simulate(
     ctl = _compiled(pset, genome)
     config = scenario.environment
     inst = generate_instance(config, seed)
-    poses = start_poses(config, start, evaluation - 1, robots,
-                        np.random.default_rng([seed, evaluation]))
-    res = run_episode(ctl, inst, poses, derive_seed(seed, evaluation), record=True)
+    poses, episode_seed = episode_start(config, start, evaluation - 1, robots,
+                                        (seed, evaluation), inst.world)
+    res = run_episode(ctl, inst, poses, episode_seed, record=True)
     for r in range(robots):
         step = int(res.success_step[r])
         outcome = (f"reached the source at t = {step * config.dt_s:.1f} s" if step >= 0

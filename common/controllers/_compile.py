@@ -15,7 +15,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
+from common._memo import by_identity
 from common.gp import Genome, PrimitiveSet, osl_primitives, validate
 from common.gp._kernels import subtree_ends
 from common.infotaxis import PlumeModel, model_vector
@@ -45,7 +47,9 @@ OPCODES: dict[int, tuple[str, tuple[str, ...]]] = {
     17: ("moveAway", ("nt", "d", "r")),
     18: ("Infotaxis", ()),
 }
-FUNCTION_OPS = (0, 1, 2, 3)
+_LAST_FUNCTION_OP = 3
+FUNCTION_OPS = tuple(range(_LAST_FUNCTION_OP + 1))  # SO, HSO, Progn, Neighbours
+PROGN_OP = 2
 INFOTAXIS_OP = 18
 _BY_NAME = {name: (op, params) for op, (name, params) in OPCODES.items()}
 N_PARAMS = 4
@@ -75,12 +79,51 @@ def compile_controller(pset: PrimitiveSet, genome: Genome,
 
     A genome with ``Infotaxis()`` nodes needs `infotaxis`, the model all of
     them share (thesis 4.4); it is ignored for a genome without one.
+    Every evaluation compiles its tree, so the translation is table lookups
+    and one numba pass; a genome that fails them goes through
+    :func:`_explain`, which names the first node at fault.
     """
     validate(pset, genome)
-    n = len(genome)
-    op = np.empty(n, dtype=np.int64)
-    par = np.full((n, N_PARAMS), np.nan)
-    for i in range(n):
+    ops_of, cols_of = _tables(pset)
+    op, cols = ops_of[genome.sym], cols_of[genome.sym]
+    wanted = cols >= 0
+    par = np.full(cols.shape, np.nan)
+    par[wanted] = genome.par[np.nonzero(wanted)[0], cols[wanted]]
+    has_infotaxis = bool((op == INFOTAXIS_OP).any())
+    if ((op < 0).any() or (cols == _NO_COLUMN).any() or (has_infotaxis and infotaxis is None)
+            or not np.isfinite(par[wanted]).all()):
+        _explain(pset, genome, infotaxis)
+    second, cont = _links(op, genome.sym, pset.arity_array())
+    model = np.zeros(0)
+    if infotaxis is not None and has_infotaxis:
+        try:
+            model = model_vector(infotaxis, 0.5)  # Δt is set per instance by run_episode
+        except ValueError as err:
+            raise ControllerCompileError(str(err)) from None
+    return CompiledController(op, par, second, cont, model)
+
+
+_UNUSED, _NO_COLUMN = -1, -2  # cells of the column table
+
+
+@by_identity()
+def _tables(pset: PrimitiveSet) -> tuple[np.ndarray, np.ndarray]:
+    """By symbol id: its opcode (−1: not an odour-search primitive) and the pset
+    column of each of its kernel parameters (−1: none, −2: the set has no such
+    column)."""
+    ops = np.full(len(pset.symbols), -1, dtype=np.int64)
+    cols = np.full((len(pset.symbols), N_PARAMS), _UNUSED, dtype=np.int64)
+    for s, sym in enumerate(pset.symbols):
+        if sym.name in _BY_NAME:
+            ops[s], names = _BY_NAME[sym.name]
+            for k, name in enumerate(names):
+                cols[s, k] = pset.columns.index(name) if name in pset.columns else _NO_COLUMN
+    return ops, cols
+
+
+def _explain(pset: PrimitiveSet, genome: Genome, infotaxis: PlumeModel | None) -> None:
+    """Raise ControllerCompileError for the first node the kernel cannot run."""
+    for i in range(len(genome)):
         sym = pset.symbols[int(genome.sym[i])]
         if sym.name not in _BY_NAME:
             raise ControllerCompileError(
@@ -91,28 +134,27 @@ def compile_controller(pset: PrimitiveSet, genome: Genome,
             raise ControllerCompileError(
                 f"node {i + 1}: Infotaxis() needs Infotaxis parameters (Df, R, tau); pass "
                 "infotaxis=PlumeModel(...)")
-        op[i] = code
-        for k, name in enumerate(names):
-            value = float(genome.par[i, pset.column(name)])
+        for name in names:
+            value = float(genome.par[i, pset.column(name)]) if name in pset.columns else np.nan
             if not np.isfinite(value):
                 raise ControllerCompileError(f"node {i + 1}: {sym.name} has no value for {name}")
-            par[i, k] = value
-    ends = subtree_ends(genome.sym, pset.arity_array())
+    raise AssertionError("_explain found nothing wrong")  # pragma: no cover
+
+
+@njit(cache=True)
+def _links(op: np.ndarray, sym: np.ndarray, arity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``second`` and ``cont`` of a valid prefix tree (see the module's docstring)."""
+    ends = subtree_ends(sym, arity)
+    n = op.shape[0]
     second = np.full(n, -1, dtype=np.int64)
     cont = np.full(n, -1, dtype=np.int64)
     for i in range(n):  # prefix order: a parent is visited before its children
-        if op[i] in FUNCTION_OPS:
-            first, snd = i + 1, int(ends[i + 1])
+        if op[i] <= _LAST_FUNCTION_OP:
+            first, snd = i + 1, ends[i + 1]
             second[i] = snd
-            cont[first] = snd if op[i] == 2 else cont[i]  # Progn runs its second child next
+            cont[first] = snd if op[i] == PROGN_OP else cont[i]  # Progn runs its 2nd child next
             cont[snd] = cont[i]
-    model = np.zeros(0)
-    if infotaxis is not None and (op == INFOTAXIS_OP).any():
-        try:
-            model = model_vector(infotaxis, 0.5)  # Δt is set per instance by run_episode
-        except ValueError as err:
-            raise ControllerCompileError(str(err)) from None
-    return CompiledController(op, par, second, cont, model)
+    return second, cont
 
 
 def infotaxis_controller(model: PlumeModel) -> CompiledController:

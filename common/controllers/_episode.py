@@ -60,6 +60,11 @@ class EpisodeResult:
     infotaxis: InfotaxisBuffers | None = None  # final maps / wind estimates, Infotaxis trees
 
     @property
+    def mean_final_distance_m(self) -> float:
+        """The robots' mean distance to the source at the end (np.mean's value)."""
+        return float(self.final_distance_m.sum()) / self.final_distance_m.size
+
+    @property
     def success_any(self) -> bool:
         return bool((self.success_step >= 0).any())
 

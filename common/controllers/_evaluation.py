@@ -25,7 +25,7 @@ from common.config import EnvironmentConfig
 from common.controllers._compile import CompiledController
 from common.controllers._episode import EpisodeResult, run_episode
 from common.controllers._fitness import FitnessName, TeamRule, fitness_of_terms, fitness_terms
-from common.sim import cached_instance, derive_seed, start_poses
+from common.sim import cached_instance, episode_start
 
 __all__ = [
     "VALIDATION_TAG",
@@ -73,7 +73,7 @@ def _scored(res: EpisodeResult, scenario: Scenario, rule: TeamRule) -> dict[str,
     out = {"fitness": fitness_of_terms(terms, scenario.fitness),
            "success": float(res.success_all if rule == "all" else res.success_any),
            "time_s": res.search_time_s(rule),
-           "distance_m": float(np.mean(res.final_distance_m))}
+           "distance_m": res.mean_final_distance_m}
     out.update(terms)
     return out
 
@@ -85,9 +85,9 @@ def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generat
     instance = cached_instance(env, run_seed % scenario.instance_pool)
     values, metrics = [], []
     for e in range(scenario.evaluations):
-        rng = np.random.default_rng([run_seed, generation, individual, e])
-        poses = start_poses(env, scenario.start, e, scenario.robots, rng, instance.world)
-        res = run_episode(ctl, instance, poses, derive_seed(run_seed, generation, individual, e))
+        poses, seed = episode_start(env, scenario.start, e, scenario.robots,
+                                    (run_seed, generation, individual, e), instance.world)
+        res = run_episode(ctl, instance, poses, seed)
         metrics.append(_scored(res, scenario, "all"))
         values.append(metrics[-1]["fitness"])
     return EvaluationOutcome(float(np.mean(values)), metrics)
@@ -117,11 +117,10 @@ def validate(ctl: CompiledController, scenario: Scenario, instances: int = 30,
     env = scenario.environment
     episodes, trajs, durations = [], [], []
     for k in range(instances):
-        rng = np.random.default_rng([VALIDATION_TAG, k])
         instance = cached_instance(env, k)
-        poses = start_poses(env, scenario.start, k, scenario.robots, rng, instance.world)
-        res = run_episode(ctl, instance, poses, derive_seed(VALIDATION_TAG, k),
-                          stop_on_first=True, record=True)
+        poses, seed = episode_start(env, scenario.start, k, scenario.robots,
+                                    (VALIDATION_TAG, k), instance.world)
+        res = run_episode(ctl, instance, poses, seed, stop_on_first=True, record=True)
         episodes.append(_scored(res, scenario, "any"))
         if res.success_any:
             durations.append(res.search_time_s("any"))

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
-
 from common.config import EnvironmentConfig
 from common.controllers._episode import EpisodeResult
 
@@ -37,15 +35,15 @@ def fitness_terms(res: EpisodeResult, config: EnvironmentConfig,
                   team_rule: TeamRule) -> dict[str, float]:
     """The terms d/D, t/T, t_p/t, u and l of one evaluation."""
     t = res.search_time_s(team_rule)
-    t_p = float(np.mean(res.n_nso)) * res.dt_s
     step_m = config.robot.max_speed_mps * config.dt_s
     n_so = float(res.n_so.sum())
     n_nso = float(res.n_nso.sum())
+    t_p = n_nso / res.n_nso.size * res.dt_s  # the robots' mean, as np.mean computes it
     u = 1.0 - float(res.up_s.sum()) / (step_m * n_so) if n_so else 1.0
     lost = float(res.cross_n.sum() + res.down_n.sum())
     l_term = 1.0 - lost / (2.0 * step_m * n_nso) if n_nso else 1.0
     return {
-        "d_over_D": float(np.mean(res.final_distance_m)) / config.max_distance_m,
+        "d_over_D": res.mean_final_distance_m / config.max_distance_m,
         "t_over_T": t / config.time_limit_s,
         "tp_over_t": t_p / t if t > 0 else 0.0,
         "u": u,

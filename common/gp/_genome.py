@@ -117,15 +117,15 @@ def validate(pset: PrimitiveSet, genome: Genome) -> None:
                           "(missing or spare genes)")
     # vectorised: every evaluation validates its genome, so this must cost microseconds
     filled = ~np.isnan(genome.par)
-    wrong = np.argwhere(filled != pset.used_columns()[genome.sym])
-    if wrong.size:
-        i, c = (int(v) for v in wrong[0])
+    wrong = filled != pset.used_columns()[genome.sym]
+    if wrong.any():
+        i, c = (int(v) for v in np.argwhere(wrong)[0])
         name = pset.symbols[int(genome.sym[i])].name
         raise GenomeError(f"node {i} ({name}): parameter {pset.columns[c]!r} "
                           f"{'unexpected' if filled[i, c] else 'missing'}")
-    infinite = np.argwhere(filled & ~np.isfinite(genome.par))
-    if infinite.size:
-        i, c = (int(v) for v in infinite[0])
+    infinite = np.isinf(genome.par)  # a filled cell that is not finite
+    if infinite.any():
+        i, c = (int(v) for v in np.argwhere(infinite)[0])
         raise GenomeError(f"node {i}: parameter {pset.columns[c]!r} is not finite")
 
 

@@ -18,7 +18,7 @@ from common.sim._maps import PlumeMaps, plume_maps
 from common.sim._motion import drive_step, motion_budget
 from common.sim._scripted import near_source, surge_cast_episode
 from common.sim._sensing import anemometer, concentration_at, sensor_output, sensor_update
-from common.sim._start import start_poses, start_rect
+from common.sim._start import episode_start, start_poses, start_rect
 from common.sim._tape import PlumeTape, World, tape_nbytes
 from common.sim._wind import (
     BOUNDARY_INFLOW,
@@ -45,6 +45,7 @@ __all__ = [
     "derive_seed",
     "draw_sources",
     "drive_step",
+    "episode_start",
     "filament_peak",
     "generate_instance",
     "grid_shape",

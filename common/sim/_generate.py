@@ -15,6 +15,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from common._memo import by_identity
 from common.config import EnvironmentConfig
 from common.sim._filaments import (
     advance_filaments,
@@ -127,9 +128,14 @@ def _cached(config_json: str, seed: int) -> EnvironmentInstance:
     return generate_instance(EnvironmentConfig.model_validate_json(config_json), seed)
 
 
+@by_identity()
+def _config_json(config: EnvironmentConfig) -> str:
+    return config.model_dump_json()
+
+
 def cached_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstance:
     """LRU-cached :func:`generate_instance` (64 instances, keyed by the config's JSON)."""
-    return _cached(config.model_dump_json(), seed)
+    return _cached(_config_json(config), seed)
 
 
 @njit(cache=True)

@@ -9,7 +9,7 @@ from common.sim._generate import make_world
 from common.sim._geometry import clearance
 from common.sim._tape import World
 
-__all__ = ["start_poses", "start_rect"]
+__all__ = ["episode_start", "start_poses", "start_rect"]
 
 
 def start_rect(config: EnvironmentConfig, region: str, evaluation: int) -> Rect:
@@ -51,3 +51,19 @@ def start_poses(config: EnvironmentConfig, region: str, evaluation: int, n_robot
             raise ConfigError(f"start region {region!r} has no free space for a robot")
         poses[k] = (x, y, rng.uniform(-np.pi, np.pi))
     return poses
+
+
+def episode_start(config: EnvironmentConfig, region: str, evaluation: int, n_robots: int,
+                  seed_parts: tuple[int, ...], world: World | None = None
+                  ) -> tuple[np.ndarray, int]:
+    """An episode's start poses and its kernel seed, both from one tuple of non-negative
+    integers: the poses as :func:`start_poses` draws them with
+    ``default_rng(seed_parts)``, the seed as ``derive_seed(*seed_parts)``.
+
+    One SeedSequence serves both (the two derive from the same entropy pool), so an
+    episode hashes its seed once instead of twice.
+    """
+    seq = np.random.SeedSequence([int(p) for p in seed_parts])
+    poses = start_poses(config, region, evaluation, n_robots,
+                        np.random.Generator(np.random.PCG64(seq)), world)
+    return poses, int(seq.generate_state(1)[0] >> 1)
