@@ -299,15 +299,15 @@ def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
     """
     from common.controllers._episode import run_episode
     from common.evolution._runs import controller_of
-    from common.sim import cached_instance, derive_seed, start_poses
+    from common.sim import cached_instance, episode_start
 
     scenario = scenario or scenario_of(exp)
     env = scenario.environment
     instance_seed = exp.seed % scenario.instance_pool
-    rng = np.random.default_rng([exp.seed, generation, 0, 0])
-    poses = start_poses(env, scenario.start, 0, scenario.robots, rng)
-    res = run_episode(controller_of(exp, payload), cached_instance(env, instance_seed), poses,
-                      derive_seed(exp.seed, generation, 0, 0), record=True)
+    instance = cached_instance(env, instance_seed)
+    poses, seed = episode_start(env, scenario.start, 0, scenario.robots,
+                                (exp.seed, generation, 0, 0), instance.world)
+    res = run_episode(controller_of(exp, payload), instance, poses, seed, record=True)
     assert res.trajectory is not None
     return _trajectory_record(run_id, generation, "best", 0, res.trajectory, {
         "environment": env.name, "instance_seed": instance_seed, "start": scenario.start,
