@@ -9,7 +9,8 @@
   service first in odd ones). Generation 0 is excluded; the service side is
   timed from commit to commit, so dispatch, result handling, tell and the
   database commit are all counted. A run's rate is the median of its
-  generations' rates, a round's ratio is service ÷ local, and
+  generations' rates (each side timed from one generation's end to the
+  next), a round's ratio is service ÷ local, and
   `service_efficiency` is the median of the rounds' ratios.
   Why paired rounds: this shared VM's speed drifts by 30% and more within
   minutes (back-to-back local runs of one seed at 911 and 1,397
@@ -55,8 +56,11 @@ def _rate(generations: list[tuple[int, float]]) -> float:
 
 
 def _local_rate(exp: ExperimentConfig, evaluator: LocalEvaluator) -> float:
-    result = evolve(exp, evaluator)
-    return _rate([(h.evaluations, h.seconds) for h in result.history[1:]])
+    """Timed from one generation's end to the next, as the service is from commit to
+    commit (so the statistics computed between generations count on both sides)."""
+    ends: list[tuple[int, float]] = []
+    evolve(exp, evaluator, lambda h: ends.append((h.evaluations, time.perf_counter())))
+    return _rate([(n, t - before) for (_, before), (n, t) in itertools.pairwise(ends)])
 
 
 @contextlib.contextmanager
