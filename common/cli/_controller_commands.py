@@ -60,7 +60,6 @@ def simulate(
     out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
 ) -> None:
     """Run a controller once and draw its trajectories over the plume."""
-
     from common.controllers._episode import run_episode
     from common.sim import episode_start, generate_instance, plume_maps
     from common.viz import plot_plume
