@@ -86,7 +86,8 @@ def _genome_out(pset: PrimitiveSet, g: Genome) -> dict[str, Any]:
 
 
 def _genome_in(pset: PrimitiveSet, d: dict[str, Any]) -> Genome:
-    return Genome(np.asarray(d["s"], dtype=np.int32), params_matrix(pset, d["s"], d["p"]))
+    sym = np.asarray(d["s"], dtype=np.int32)
+    return Genome(sym, params_matrix(pset, sym, d["p"]))
 
 
 def _rng_out(state: dict[str, Any]) -> dict[str, Any]:
