@@ -233,7 +233,7 @@ class RunLoop(threading.Thread):
 
     def _commit(self, engine: RunEngine, state: Any, batch: _Batch,
                 results: dict[int, ItemResult], seconds: float, queued: _Batch | None) -> None:
-        """Commit a finished generation (commit thread), then its job rows and the next
+        """Commit a finished generation (commit thread), with its job rows and the next
         generation's."""
         generation, payloads = batch.generation, batch.payloads
         stats = generation_stats(engine, state, generation, len(payloads), seconds)
@@ -249,11 +249,11 @@ class RunLoop(threading.Thread):
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
                                   {"diversity": stats.diversity})
-        self.store.commit_generation(record, individuals, engine.dumps(state), trajectories)
+        jobs = batch.records("done") + (queued.records("queued") if queued is not None else [])
+        self.store.commit_generation(record, individuals, engine.dumps(state), trajectories,
+                                     jobs)
         # the event carries the stored row, so a live client and GET .../generations agree
         self.on_event("generation", dataclasses.asdict(record))
-        rows = batch.records("done") + (queued.records("queued") if queued is not None else [])
-        self.store.upsert_jobs(rows)  # bookkeeping, after the generation is safe
 
     def _stopped(self) -> None:
         if self.stop_reason == "shutdown":  # the coordinator stops: the run stays "running"

@@ -5,8 +5,8 @@ default, any SQLAlchemy URL) and :class:`MemoryStore`; one contract test
 suite (tests/services/test_store_contract.py) runs over both.
 
 Atomicity: :meth:`Store.commit_generation` writes a generation's statistics,
-its individuals, the engine state after the tell and the run's progress in
-ONE transaction. A crash leaves either the whole generation or none of it,
+its individuals, the engine state after the tell, the run's progress (and
+the job rows given with them) in ONE transaction. A crash leaves either the whole generation or none of it,
 which is what makes resume exact.
 """
 
@@ -151,12 +151,16 @@ class Store(abc.ABC):
     @abc.abstractmethod
     def commit_generation(self, generation: GenerationRecord,
                           individuals: list[IndividualRecord], engine_state: bytes,
-                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+                          trajectories: list[TrajectoryRecord] | None = None,
+                          jobs: list[JobRecord] | None = None) -> None:
         """Atomically store a generation, its individuals, trajectories and the new state.
 
         Also sets the run's generations_done = generation + 1, engine_state and
-        best_fitness. StoreError if the generation is not the run's next one
-        (generations are committed in order, exactly once).
+        best_fitness, and upserts `jobs` as :meth:`upsert_jobs` does (the
+        coordinator's job rows of this generation and of the next one: one
+        transaction per generation instead of two). StoreError if the
+        generation is not the run's next one (generations are committed in
+        order, exactly once); then nothing is written, job rows included.
         """
 
     @abc.abstractmethod

@@ -133,14 +133,19 @@ class MemoryStore(Store):
     # generations ------------------------------------------------------------------
     def commit_generation(self, generation: GenerationRecord,
                           individuals: list[IndividualRecord], engine_state: bytes,
-                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+                          trajectories: list[TrajectoryRecord] | None = None,
+                          jobs: list[JobRecord] | None = None) -> None:
         g = generation
-        trajectories = list(trajectories or [])
+        trajectories, jobs = list(trajectories or []), list(jobs or [])
         check_generation_batch(g, individuals, trajectories)
+        check_jobs(jobs)
         with self._lock:  # every check before the first write: all or nothing
             run = self._run(g.run_id)
             if g.generation != run.generations_done:
                 raise wrong_generation(g.run_id, g.generation, run.generations_done)
+            for j in jobs:
+                self._run(j.run_id)
+            self._put_jobs(jobs)
             self._generations[g.run_id].append(_copy(g))
             self._individuals[(g.run_id, g.generation)] = _copy(
                 sorted(individuals, key=lambda i: i.index))
@@ -193,8 +198,11 @@ class MemoryStore(Store):
         with self._lock:
             for j in jobs:
                 self._run(j.run_id)
-            for j in jobs:
-                self._jobs[j.job_id] = _copy(j)
+            self._put_jobs(jobs)
+
+    def _put_jobs(self, jobs: list[JobRecord]) -> None:
+        for j in jobs:
+            self._jobs[j.job_id] = _copy(j)
 
     def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
         with self._lock:

@@ -161,7 +161,8 @@ class SQLAlchemyStore(Store):
     # generations ------------------------------------------------------------------
     def commit_generation(self, generation: GenerationRecord,
                           individuals: list[IndividualRecord], engine_state: bytes,
-                          trajectories: list[TrajectoryRecord] | None = None) -> None:
+                          trajectories: list[TrajectoryRecord] | None = None,
+                          jobs: list[JobRecord] | None = None) -> None:
         """One transaction; the conditional UPDATE of the run comes first and is the guard.
 
         ``UPDATE runs ... WHERE generations_done = g`` matches no row on a gap
@@ -171,6 +172,7 @@ class SQLAlchemyStore(Store):
         g = generation
         trajectories = list(trajectories or [])
         check_generation_batch(g, individuals, trajectories)
+        check_jobs(jobs or [])
         with self._write() as s:
             res = s.execute(
                 update(RunRow)
@@ -183,6 +185,7 @@ class SQLAlchemyStore(Store):
             s.execute(insert(GenerationRow), [cv.generation_row(g)])
             self._write_individuals(s, individuals)
             self._write_trajectories(s, trajectories)
+            self._write_jobs(s, jobs or [])
 
     def _order_error(self, s: Session, g: GenerationRecord) -> StoreError:
         row = s.get(RunRow, g.run_id)
@@ -252,24 +255,28 @@ class SQLAlchemyStore(Store):
 
     # jobs and workers -------------------------------------------------------------
     def upsert_jobs(self, jobs: list[JobRecord]) -> None:
-        """Portable upsert: find which ids exist, bulk UPDATE those, bulk INSERT the rest."""
         check_jobs(jobs)
+        if jobs:
+            with self._write() as s:
+                self._write_jobs(s, jobs)
+
+    def _write_jobs(self, s: Session, jobs: list[JobRecord]) -> None:
+        """Portable upsert: find which ids exist, bulk UPDATE those, bulk INSERT the rest."""
         rows = {k: cv.job_row(j) for k, j in last_by_key(jobs, lambda j: j.job_id).items()}
         if not rows:
             return
-        with self._write() as s:
-            self._require_runs(s, {r["run_id"] for r in rows.values()})
-            ids = list(rows)
-            existing: set[str] = set()
-            for i in range(0, len(ids), _CHUNK):
-                chunk = ids[i:i + _CHUNK]
-                existing.update(s.scalars(select(JobRow.job_id).where(JobRow.job_id.in_(chunk))))
-            old = [r for k, r in rows.items() if k in existing]
-            new = [r for k, r in rows.items() if k not in existing]
-            if old:
-                s.execute(update(JobRow), old)
-            if new:
-                s.execute(insert(JobRow), new)
+        self._require_runs(s, {r["run_id"] for r in rows.values()})
+        ids = list(rows)
+        existing: set[str] = set()
+        for i in range(0, len(ids), _CHUNK):
+            chunk = ids[i:i + _CHUNK]
+            existing.update(s.scalars(select(JobRow.job_id).where(JobRow.job_id.in_(chunk))))
+        old = [r for k, r in rows.items() if k in existing]
+        new = [r for k, r in rows.items() if k not in existing]
+        if old:
+            s.execute(update(JobRow), old)
+        if new:
+            s.execute(insert(JobRow), new)
 
     def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
         q = select(JobRow).where(JobRow.run_id == run_id)

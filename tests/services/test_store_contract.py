@@ -302,6 +302,30 @@ def test_jobs_upsert_and_list(store: Store) -> None:
     assert len(store.list_jobs("r1")) == 4
 
 
+def test_commit_generation_upserts_its_jobs_in_the_same_transaction(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.upsert_jobs([_job("j0", 0), _job("j1", 0)])  # queued when generation 0 went out
+    done = [_job("j0", 0, "done", worker="w1"), _job("j1", 0, "done", worker="w2")]
+    store.commit_generation(rec.generation("r1", 0), rec.individuals("r1", 0), b"s0", [],
+                            done + [_job("j2", 1)])
+    got = store.list_jobs("r1")
+    assert [(j.job_id, j.state, j.worker_id) for j in got] == [
+        ("j0", "done", "w1"), ("j1", "done", "w2"), ("j2", "queued", None)]
+    assert store.get_run("r1").generations_done == 1
+    # a refused generation writes none of its job rows
+    with pytest.raises(StoreError, match="generation 0 is not the next one"):
+        store.commit_generation(rec.generation("r1", 0), rec.individuals("r1", 0), b"x", [],
+                                [_job("j2", 1, "done", worker="w1"), _job("j9", 2)])
+    assert [(j.job_id, j.state) for j in store.list_jobs("r1")] == [
+        ("j0", "done"), ("j1", "done"), ("j2", "queued")]
+    # a bad job row refuses the whole generation
+    with pytest.raises(StoreError, match="state 'lost'"):
+        store.commit_generation(rec.generation("r1", 1), rec.individuals("r1", 1), b"s1", [],
+                                [_job("j2", 1, "lost")])
+    assert store.get_run("r1").generations_done == 1 and store.list_individuals("r1", 1) == []
+    assert store.list_jobs("r1", 1)[0].state == "queued"
+
+
 def test_workers_upsert_and_live_only(store: Store) -> None:
     store.upsert_worker(WorkerRecord("w2", "hostB", 4, 20.0, None, 0, 0.0))
     store.upsert_worker(WorkerRecord("w1", "hostA", 2, 10.0, None, 0, 0.0))
