@@ -6,8 +6,8 @@ suite (tests/services/test_store_contract.py) runs over both.
 
 Atomicity: :meth:`Store.commit_generation` writes a generation's statistics,
 its individuals, the engine state after the tell, the run's progress (and
-the job rows given with them) in ONE transaction. A crash leaves either the whole generation or none of it,
-which is what makes resume exact.
+the job rows given with them) in ONE transaction. A crash leaves either the
+whole generation or none of it, which is what makes resume exact.
 """
 
 from __future__ import annotations

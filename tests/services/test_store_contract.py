@@ -307,7 +307,7 @@ def test_commit_generation_upserts_its_jobs_in_the_same_transaction(store: Store
     store.upsert_jobs([_job("j0", 0), _job("j1", 0)])  # queued when generation 0 went out
     done = [_job("j0", 0, "done", worker="w1"), _job("j1", 0, "done", worker="w2")]
     store.commit_generation(rec.generation("r1", 0), rec.individuals("r1", 0), b"s0", [],
-                            done + [_job("j2", 1)])
+                            [*done, _job("j2", 1)])
     got = store.list_jobs("r1")
     assert [(j.job_id, j.state, j.worker_id) for j in got] == [
         ("j0", "done", "w1"), ("j1", "done", "w2"), ("j2", "queued", None)]
