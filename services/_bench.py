@@ -18,9 +18,10 @@
   measures the drift. The two runs of a round are seconds apart.
   `service_efficiency_of_medians` (median service run ÷ median local run)
   is printed for comparison.
-  Why 20 rounds: single rounds' ratios range from 0.6 to 1.2 here, and the
-  median of 10 moved by ±0.04 from run to run (session 5); 20 rounds
-  (~3 minutes) halve the variance of the median.
+  Why 40 rounds (~4.5 minutes): single rounds' ratios range from 0.6 to
+  1.3 here. The median of 10 moved by ±0.04 from run to run, the median
+  of 20 by ±0.02 (standard deviation 0.019 over 12 runs, sessions 5-6);
+  40 rounds bring that to about ±0.013.
 - `dispatch_evals_per_s`: no-op evaluations per second through the pull
   queue alone (jobs of 64 individuals, 2 worker processes): the transport's
   capacity.
@@ -127,7 +128,7 @@ def _dispatch_rate(coordinator: Any, n_items: int = 40_000, per_job: int = 64) -
 
 
 def bench_service(experiment: str = "g1_stable_corner", generations: int = 8,
-                  rounds: int = 20) -> dict[str, Any]:
+                  rounds: int = 40) -> dict[str, Any]:
     """The figures above, as a dict; every run's rate and every round's ratio are
     listed too."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})

@@ -202,7 +202,7 @@ def register(app: typer.Typer) -> None:
         generations: Annotated[int, typer.Option(
             "--generations", min=3, help="generations per run (generation 0 is not timed)")] = 8,
         rounds: Annotated[int, typer.Option(
-            "--rounds", min=1, help="paired rounds: one local and one service run each")] = 20,
+            "--rounds", min=1, help="paired rounds: one local and one service run each")] = 40,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
         from services._bench import bench_service
