@@ -5,9 +5,10 @@ declares its liveliness token, warms the numba kernels, then runs three
 threads: a fetcher that long-polls `jobs/next` to keep up to `prefetch` jobs
 waiting locally, the main thread evaluating them one after the other, and a
 sender delivering results to `jobs/result` (retrying while the router is
-away). A result goes with the fetcher's next poll instead when that poll is
-about to go (prefetched jobs fill every slot, and taking one frees the fetcher):
-one query per job instead of two. Environment instances are generated
+away, not when the coordinator refuses a message). A result goes with the
+fetcher's next poll instead when that poll is about to go (prefetched jobs
+fill every slot, and taking one frees the fetcher): one query per job
+instead of two. Environment instances are generated
 locally from (config, seed) and kept in an LRU cache: plumes never cross the
 network.
 
@@ -138,6 +139,11 @@ class Worker:
                     replies = list(self.session.get(self.keys.result, payload=data,
                                                     timeout=10.0))
                     if any(r.ok is not None for r in replies):
+                        break
+                    refusals = [r.err.payload.to_bytes().decode(errors="replace")
+                                for r in replies if r.err is not None]
+                    if refusals:  # the coordinator read it and refused it: so would a resend
+                        log.error("result for job %s refused: %s", message.job_id, refusals[0])
                         break
                 except Exception as err:
                     log.warning("result send failed (%s), retry %d", err, attempt)
