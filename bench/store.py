@@ -48,12 +48,14 @@ def _jobs(generation: int, n: int) -> list[JobRecord]:
     """The job rows the coordinator commits with a generation: its own, done, and the
     next generation's, queued (17 jobs of a 500 population on 2 workers)."""
     per = -(-n // 17)
-    done = [JobRecord(f"bench.{generation}.{k}", "bench", generation, 1, "done", "w", 1.0,
-                      list(range(k * per, min(n, (k + 1) * per))), 1.0) for k in range(17)]
-    queued = [JobRecord(f"bench.{generation + 1}.{k}", "bench", generation + 1, 1, "queued",
-                        None, None, list(range(k * per, min(n, (k + 1) * per))), 1.0)
-              for k in range(17)]
-    return done + queued
+
+    def rows(g: int, state: str, worker: str | None, deadline: float | None
+             ) -> list[JobRecord]:
+        return [JobRecord(f"bench.{g}.{k}", "bench", g, 1, state,  # type: ignore[arg-type]
+                          worker, deadline, list(range(k * per, min(n, (k + 1) * per))), 1.0)
+                for k in range(17)]
+
+    return rows(generation, "done", "w", 1.0) + rows(generation + 1, "queued", None, None)
 
 
 def _commit_ms(store: Store, generations: int, n: int, apart: bool = False

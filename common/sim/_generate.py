@@ -32,12 +32,18 @@ from common.sim._wind import (
     wind_substep,
 )
 
-__all__ = ["EnvironmentInstance", "derive_seed", "generate_instance", "make_world"]
+__all__ = ["EnvironmentInstance", "derive_seed", "generate_instance", "kernel_seed",
+           "make_world"]
 
 
 def derive_seed(*parts: int) -> int:
     """A 31-bit seed for numba's generator from integer parts (numpy SeedSequence)."""
-    return int(np.random.SeedSequence([abs(int(p)) for p in parts]).generate_state(1)[0] >> 1)
+    return kernel_seed(np.random.SeedSequence([abs(int(p)) for p in parts]))
+
+
+def kernel_seed(seq: np.random.SeedSequence) -> int:
+    """The 31-bit seed for numba's generator that a SeedSequence stands for."""
+    return int(seq.generate_state(1)[0] >> 1)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from common.config import ConfigError, EnvironmentConfig, Rect
-from common.sim._generate import make_world
+from common.sim._generate import kernel_seed, make_world
 from common.sim._geometry import clearance
 from common.sim._tape import World
 
@@ -66,4 +66,4 @@ def episode_start(config: EnvironmentConfig, region: str, evaluation: int, n_rob
     seq = np.random.SeedSequence([int(p) for p in seed_parts])
     poses = start_poses(config, region, evaluation, n_robots,
                         np.random.Generator(np.random.PCG64(seq)), world)
-    return poses, int(seq.generate_state(1)[0] >> 1)
+    return poses, kernel_seed(seq)

@@ -170,9 +170,9 @@ class SQLAlchemyStore(Store):
         lock before any insert.
         """
         g = generation
-        trajectories = list(trajectories or [])
+        trajectories, jobs = list(trajectories or []), list(jobs or [])
         check_generation_batch(g, individuals, trajectories)
-        check_jobs(jobs or [])
+        check_jobs(jobs)
         with self._write() as s:
             res = s.execute(
                 update(RunRow)
@@ -185,7 +185,7 @@ class SQLAlchemyStore(Store):
             s.execute(insert(GenerationRow), [cv.generation_row(g)])
             self._write_individuals(s, individuals)
             self._write_trajectories(s, trajectories)
-            self._write_jobs(s, jobs or [])
+            self._write_jobs(s, jobs)
 
     def _order_error(self, s: Session, g: GenerationRecord) -> StoreError:
         row = s.get(RunRow, g.run_id)
