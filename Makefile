@@ -35,5 +35,14 @@ test: $(STAMP) $(CHROMIUM)
 	$(VENV)/bin/mypy
 	$(VENV)/bin/pytest
 
+# make screenshots   run the browser tests, which take the dashboard's pictures in
+#                    build/screenshots/ (git-ignored), and copy them into docs/screenshots/
+#                    (the README and docs/dashboard.md show them); commit those by hand
+.PHONY: screenshots
+screenshots: $(STAMP) $(CHROMIUM)
+	rm -rf build/screenshots
+	$(VENV)/bin/pytest -q tests/dashboard
+	cp build/screenshots/*.png docs/screenshots/
+
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache

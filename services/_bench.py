@@ -25,6 +25,10 @@
 - `dispatch_evals_per_s`: no-op evaluations per second through the pull
   queue alone (jobs of 64 individuals, 2 worker processes): the transport's
   capacity.
+
+No figure comes from a crippled stack: :class:`BenchError` is raised when fewer
+worker processes than asked have joined within `join_timeout_s`, or when the
+no-op jobs are not all answered within `dispatch_timeout_s`.
 """
 
 from __future__ import annotations
@@ -43,7 +47,12 @@ from common.config import ExperimentConfig, load_experiment
 from common.evolution import LocalEvaluator, evolve
 from common.wire import JobItem, JobMessage, ResultMessage
 
-__all__ = ["bench_service", "service_stack"]
+__all__ = ["BenchError", "bench_service", "service_stack"]
+
+
+class BenchError(RuntimeError):
+    """The stack the bench measures is not the one asked for (a worker missing, a
+    stalled dispatch): no figure is reported."""
 
 
 def _port() -> int:
@@ -67,10 +76,22 @@ def _local_rate(exp: ExperimentConfig, evaluator: LocalEvaluator) -> float:
     return _rate([(n, t - before) for (_, before), (n, t) in itertools.pairwise(ends)])
 
 
+def _wait_for_workers(coordinator: Any, workers: int, timeout_s: float) -> None:
+    """Return once `workers` worker processes are live on `coordinator`; BenchError
+    if fewer have joined after `timeout_s` seconds."""
+    deadline = time.monotonic() + timeout_s
+    while coordinator.worker_processes() < workers:
+        if time.monotonic() >= deadline:
+            raise BenchError(f"only {coordinator.worker_processes()} of {workers} worker "
+                             f"processes joined within {timeout_s:g} s")
+        time.sleep(0.1)
+
+
 @contextlib.contextmanager
-def service_stack(workers: int) -> Iterator[Any]:
+def service_stack(workers: int, join_timeout_s: float = 300.0) -> Iterator[Any]:
     """A coordinator on a temporary SQLite file and `workers` local worker processes
-    connected to it over loopback TCP, all ready; yields the coordinator."""
+    connected to it over loopback TCP, all ready; yields the coordinator.
+    BenchError if they have not all joined within `join_timeout_s` seconds."""
     from services.coordinator import Coordinator
     from services.store import open_store
     from workers import start_worker_processes
@@ -81,9 +102,7 @@ def service_stack(workers: int) -> Iterator[Any]:
         coordinator.start()
         procs = start_worker_processes(endpoint, workers, log_level="WARNING")
         try:
-            deadline = time.time() + 300
-            while coordinator.worker_processes() < workers and time.time() < deadline:
-                time.sleep(0.1)
+            _wait_for_workers(coordinator, workers, join_timeout_s)
             yield coordinator
         finally:
             for p in procs:
@@ -101,7 +120,11 @@ def _service_rate(exp: ExperimentConfig, coordinator: Any) -> float:
                   for before, g in itertools.pairwise(gens)])
 
 
-def _dispatch_rate(coordinator: Any, n_items: int = 40_000, per_job: int = 64) -> float:
+def _dispatch_rate(coordinator: Any, n_items: int = 40_000, per_job: int = 64,
+                  timeout_s: float = 300.0) -> float:
+    """No-op evaluations per second through the coordinator's pull queue; BenchError
+    if they are not all answered within `timeout_s` seconds (the jobs are then
+    cancelled)."""
     from services.coordinator import Job
 
     done = threading.Event()
@@ -123,17 +146,24 @@ def _dispatch_rate(coordinator: Any, n_items: int = 40_000, per_job: int = 64) -
                         on_done, 60.0))
     t0 = time.perf_counter()
     coordinator.dispatcher.submit(jobs)
-    done.wait(300)
+    if not done.wait(timeout_s):
+        coordinator.dispatcher.cancel({j.job_id for j in jobs})
+        with lock:
+            unanswered = left[0]
+        raise BenchError(f"dispatch stalled: {unanswered} of {n_items} no-op evaluations "
+                         f"unanswered after {timeout_s:g} s")
     return n_items / (time.perf_counter() - t0)
 
 
 def bench_service(experiment: str = "g1_stable_corner", generations: int = 8,
-                  rounds: int = 40) -> dict[str, Any]:
+                  rounds: int = 40, join_timeout_s: float = 300.0,
+                  dispatch_timeout_s: float = 300.0) -> dict[str, Any]:
     """The figures above, as a dict; every run's rate and every round's ratio are
-    listed too."""
+    listed too. BenchError (and no figures) if the stack is short of workers or the
+    dispatch stalls."""
     exp = load_experiment(experiment).model_copy(update={"generations": generations})
     local_runs, service_runs = [], []
-    with LocalEvaluator(exp, 2) as evaluator, service_stack(2) as coordinator:
+    with LocalEvaluator(exp, 2) as evaluator, service_stack(2, join_timeout_s) as coordinator:
         for r in range(rounds):
             if r % 2 == 0:
                 local_runs.append(_local_rate(exp, evaluator))
@@ -141,7 +171,7 @@ def bench_service(experiment: str = "g1_stable_corner", generations: int = 8,
             else:
                 service_runs.append(_service_rate(exp, coordinator))
                 local_runs.append(_local_rate(exp, evaluator))
-        dispatch = _dispatch_rate(coordinator)
+        dispatch = _dispatch_rate(coordinator, timeout_s=dispatch_timeout_s)
     ratios = [s / lo for s, lo in zip(service_runs, local_runs, strict=True)]
     local, service = statistics.median(local_runs), statistics.median(service_runs)
     return {"experiment": exp.name, "population": exp.population, "generations": generations,

@@ -22,7 +22,9 @@ from playwright.sync_api import Browser, Page, Playwright, sync_playwright
 from tests.api.stack import Stack, experiment, running_stack, wait_run
 
 TOKEN = "dashboard-test-token"
-SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
+# git-ignored: a test run leaves the tracked docs/screenshots/ alone; `make screenshots`
+# runs these tests and copies the pictures from here into docs/screenshots/
+SCREENSHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
 # what this machine kind needs for a headless Chromium on a closed network
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
@@ -121,7 +123,8 @@ def narrow(browser: Browser) -> Iterator[Watched]:
 
 
 def screenshot(target: Any, name: str) -> Path:
-    """Keep a picture of a view for docs/ (the README shows them)."""
+    """Keep a picture of a view in build/screenshots/ (`make screenshots` copies them to
+    docs/screenshots/, which the README shows)."""
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     path = SCREENSHOTS / f"{name}.png"
     target.screenshot(path=str(path))

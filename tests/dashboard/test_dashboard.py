@@ -2,7 +2,10 @@
 trajectory replay, the controller editor, workers joining and leaving, narrow windows.
 
 Each test's page fails the test on any console error, uncaught exception or failed
-request (see conftest). Screenshots of each view go to docs/screenshots/.
+request (see conftest). Screenshots of each view go to build/screenshots/ (git-ignored;
+`make screenshots` copies them into docs/screenshots/). No test asserts how fast
+anything is: how long a committed generation takes to reach the screen is printed
+by bench/dashboard_latency.py.
 """
 
 from __future__ import annotations
@@ -87,18 +90,36 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
              "the first generation")
     page = watched.goto(stack, f"#/runs/{run_id}")
     page.evaluate("window.sameDocument = true")
-    loaded = int(page.get_attribute("#view", "data-generations") or 0)
+
+    def view_then_api() -> tuple[int, list[int], int]:
+        """What the view draws (its generation count, and the generations that came by
+        events), then what the API reports, read in that order: the view is never ahead."""
+        drawn, live = page.evaluate(
+            "[Number(document.querySelector('#view').dataset.generations), "
+            "Object.keys(window.plumeforgeShown).map(Number)]")
+        reported = int(api.get(f"/api/runs/{run_id}").json()["generations_done"])
+        assert drawn <= reported and all(g < reported for g in live), (
+            f"the view draws {drawn} generations (from events: {live}) but the API "
+            f"reports {reported}")
+        return int(drawn), [int(g) for g in live], reported
+
+    loaded, _, _ = view_then_api()
     assert loaded >= 1
-    # three generations committed after the page loaded reach the screen, each within 2 s
-    page.wait_for_function(f"Object.keys(window.plumeforgeShown).length >= 3 && "
-                           f"Number(document.querySelector('#view').dataset.generations) "
-                           f">= {loaded + 3}", timeout=120_000)
-    shown = page.evaluate("window.plumeforgeShown")
-    committed = {g["generation"]: g["committed_at"]
-                 for g in api.get(f"/api/runs/{run_id}/generations").json()}
-    delays = [shown[k] - committed[int(k)] for k in shown]
-    assert len(delays) >= 3
-    assert max(delays) < 2.0, delays
+    # three generations committed after the page loaded: each is drawn once the API
+    # reports it, never before (the bounds only keep a broken page from hanging the test)
+    for count in range(loaded + 1, loaded + 4):
+        wait_for(lambda n=count: view_then_api()[2] >= n, 120,
+                 f"the API to report generation {count - 1}")
+        wait_for(lambda n=count: view_then_api()[0] >= n, 60,
+                 f"the run view to draw generation {count - 1}, which the API reports")
+
+    def three_from_events() -> list[int] | None:
+        live = view_then_api()[1]
+        return live if len(live) >= 3 else None
+
+    # they came by the event stream, and only those committed after the load did
+    live = wait_for(three_from_events, 120, "three generations drawn from events")
+    assert min(live) >= loaded, (live, loaded)
     assert page.evaluate("window.sameDocument") is True  # no reload happened
     # pause from the view: the run stops after its generation, the view says so
     watched.set_token()

@@ -18,6 +18,8 @@ def engine() -> RunEngine:
 
 
 def _old_form(payload: dict, engine: RunEngine) -> dict:
+    """The matrix form's size, for comparison (reading real old payloads is tested on a
+    database written by old code: tests/services/test_store_sqlite.py)."""
     genome = genome_of_payload(engine.pset, payload)
     cells = genome.par.astype(object)
     cells[np.isnan(genome.par)] = None
@@ -36,13 +38,6 @@ def test_round_trip_and_size(engine: RunEngine) -> None:
     compact = len(json.dumps(payloads))
     old = len(json.dumps([_old_form(p, engine) for p in payloads]))
     assert compact * 2 < old  # the matrix form spends most of its bytes on nulls
-
-
-def test_the_older_matrix_form_still_reads(engine: RunEngine) -> None:
-    payloads = engine.ask(engine.init())
-    for p in payloads:
-        assert genome_of_payload(engine.pset, _old_form(p, engine)) == \
-            genome_of_payload(engine.pset, p)
 
 
 @pytest.mark.parametrize("change, message", [

@@ -1,8 +1,13 @@
-"""Record factories shared by the store tests (and the child processes they start)."""
+"""Record factories shared by the store tests (and the child processes they start), and
+the database an older commit wrote (tests/fixtures/legacy/)."""
 
 from __future__ import annotations
 
+import gzip
+import json
 import zlib
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,3 +68,24 @@ def state(g: int) -> bytes:
 
 def commit(store: Store, run_id: str, g: int, n: int = 4) -> None:
     store.commit_generation(generation(run_id, g), individuals(run_id, g, n), state(g))
+
+
+LEGACY = Path(__file__).resolve().parents[1] / "fixtures" / "legacy"
+LEGACY_COMMIT = "bdf348d"  # the code that wrote it (tests/fixtures/legacy/README.md)
+
+
+def legacy_database(folder: Path) -> Path:
+    """A fresh copy, in `folder`, of the SQLite database written by the code of commit
+    bdf348d: run r1 of the factories above, and run bdf348d0g1aa (GSynGP, paused after
+    3 generations) with {sym, par} payloads and a format-1 engine-state blob."""
+    path = folder / f"{LEGACY_COMMIT}.db"
+    path.write_bytes(gzip.decompress((LEGACY / f"{LEGACY_COMMIT}.db.gz").read_bytes()))
+    return path
+
+
+def legacy_next() -> dict[str, Any]:
+    """What the code of bdf348d did next with run bdf348d0g1aa: the payloads it asked
+    for generation 3 (in the compact {sym, params} form), their fitness, and the
+    payloads it then asked for generation 4."""
+    data: dict[str, Any] = json.loads((LEGACY / f"{LEGACY_COMMIT}-next.json").read_text())
+    return data

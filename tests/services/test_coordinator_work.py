@@ -8,8 +8,6 @@ each is compared here with the straightforward payload-based reference.
 from __future__ import annotations
 
 import io
-import json
-import zlib
 from typing import Any
 
 import numpy as np
@@ -79,11 +77,6 @@ def test_duplicates_count_once_and_signed_zeros_twice() -> None:
     assert generation_stats(engine, crafted, 0, 5, 0.0).diversity == 3 / 5
 
 
-def _format1_blob(engine: RunEngine, state: Any) -> bytes:
-    """A blob as written before format 2: zlib-compressed strict JSON."""
-    return zlib.compress(json.dumps(state_to_json(engine.pset, state), allow_nan=False).encode())
-
-
 def _same_state(a: Any, b: Any, engine: RunEngine) -> None:
     assert state_to_json(engine.pset, a) == state_to_json(engine.pset, b)
     np.testing.assert_array_equal(a.fitness, b.fitness)
@@ -91,14 +84,15 @@ def _same_state(a: Any, b: Any, engine: RunEngine) -> None:
                for x, y in zip(a.population + a.pending, b.population + b.pending, strict=True))
 
 
-def test_engine_state_blob_reads_back_exactly_and_old_blobs_too() -> None:
+def test_engine_state_blob_reads_back_exactly() -> None:
+    """Format-2 blobs; format-1 blobs written by old code are read in
+    tests/services/test_store_sqlite.py, from tests/fixtures/legacy/."""
     engine, states = _states("g1_stable_corner")
     state = states[-1]
     assert np.isnan(state.fitness).any() or np.isinf(state.fitness).any()
     blob = engine.dumps(state)
     assert blob[:4] == b"PK\x03\x04"  # format 2: an .npz archive
-    for restored in (engine.loads(blob), state_from_bytes(engine.pset, blob),
-                     engine.loads(_format1_blob(engine, state))):  # format-1 blobs still read
+    for restored in (engine.loads(blob), state_from_bytes(engine.pset, blob)):
         _same_state(restored, state, engine)
     assert engine.dumps(engine.loads(blob)) == blob  # the encoding is a function of the state
     # and the run continues identically from the restored state

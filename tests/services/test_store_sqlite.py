@@ -1,7 +1,9 @@
-"""SQLite-specific store behaviour: WAL, migrations, crashes, reopening, a second reader."""
+"""SQLite-specific store behaviour: WAL, migrations, crashes, reopening, a second reader,
+and a database written by older code (tests/fixtures/legacy/)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -9,15 +11,26 @@ import sqlite3
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sqlalchemy as sa
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 
-from services.store import MemoryStore, SQLAlchemyStore, StoreError, open_store
+from common.config import ExperimentConfig
+from common.evolution import RunEngine, generation_stats, genome_of_payload
+from services.store import (
+    GenerationRecord,
+    IndividualRecord,
+    MemoryStore,
+    SQLAlchemyStore,
+    StoreError,
+    open_store,
+)
 from services.store._migrate import alembic_config, current_revision, head_revision
 from services.store._models import Base
 from tests.services import store_records as rec
@@ -223,3 +236,89 @@ def test_integrity_error_becomes_store_error(tmp_path: Path) -> None:
     with pytest.raises(StoreError, match="rejected by the database"):
         rec.commit(store, "r1", 0)
     assert store.get_run("r1").generations_done == 0
+
+
+def test_a_database_written_by_older_code_reads_the_same(tmp_path: Path) -> None:
+    """Run r1 of tests/fixtures/legacy/bdf348d.db: the factories' records (edge floats,
+    nested JSON) as the store of bdf348d wrote them, its JSON columns by json.dumps."""
+    path = rec.legacy_database(tmp_path)
+    raw = sqlite3.connect(path)
+    (text,) = raw.execute("SELECT payload FROM individuals WHERE run_id = 'r1' "
+                          "AND generation = 0 AND \"index\" = 0").fetchone()
+    raw.close()
+    assert text.startswith('{"sym": [0, 0, 3], "par": [[0.0, null]')  # json.dumps' spacing
+    store = _sqlite(path)
+    assert current_revision(store.engine) == head_revision()
+    run = store.get_run("r1")
+    assert run == dataclasses.replace(rec.run("r1"), status="paused", message="user",
+                                      generations_done=3, engine_state=rec.state(2),
+                                      best_fitness=8.0, updated_at=run.updated_at)
+    assert store.list_generations("r1") == [rec.generation("r1", g) for g in range(3)]
+    for g in range(3):
+        got = store.list_individuals("r1", g)
+        assert got == rec.individuals("r1", g)
+        assert [np.float64(i.fitness).tobytes() for i in got] == [
+            np.float64(i.fitness).tobytes() for i in rec.individuals("r1", g)]
+    assert store.list_trajectories("r1") == [rec.trajectory("r1", 0, steps=5)[0]]
+    rec.commit(store, "r1", 3)  # and today's store carries on in it
+    store.close()
+    again = _sqlite(path)
+    assert [len(again.list_individuals("r1", g)) for g in range(4)] == [4, 4, 4, 4]
+    assert again.list_individuals("r1", 0) == rec.individuals("r1", 0)
+
+
+def test_a_run_from_before_format_2_blobs_and_compact_payloads_resumes_exactly(
+        tmp_path: Path) -> None:
+    """Run bdf348d0g1aa of tests/fixtures/legacy/bdf348d.db: a GSynGP run written by the
+    coordinator code of bdf348d (a format-1 blob, {sym, par} payloads), paused after
+    3 generations. Today's code reads it and continues as that code did."""
+    path = rec.legacy_database(tmp_path)
+    nxt = rec.legacy_next()
+    run_id = nxt["run_id"]
+    store = _sqlite(path)
+    run = store.get_run(run_id)
+    assert (run.status, run.generations_done) == ("paused", 3)
+    blob = run.engine_state
+    assert blob is not None and not blob.startswith(b"PK")  # zlib JSON, not an .npz
+    assert json.loads(zlib.decompress(blob))["format"] == "plumeforge.gp.state/1"
+    stored = [store.list_individuals(run_id, g) for g in range(3)]
+    assert [len(s) for s in stored] == [10, 7, 7]
+    individuals = [i for s in stored for i in s]
+    assert all(set(i.payload) == {"sym", "par"} for i in individuals)  # the matrix form
+
+    engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
+    state = engine.loads(blob)
+    assert (state.generation, len(state.population), len(state.pending)) == (3, 10, 7)
+    genomes = [genome_of_payload(engine.pset, i.payload) for i in individuals]
+    # the blob's survivors are evaluated individuals of the database, with their fitness
+    for survivor, fitness in zip(state.population, state.fitness, strict=True):
+        assert [i.index for g, i in zip(genomes, individuals, strict=True)
+                if g == survivor and i.fitness == fitness], (survivor, fitness)
+    # the statistics the old coordinator stored for generation 2 are those of the state
+    stats = generation_stats(engine, state, 2, 7, 0.5)
+    last = store.list_generations(run_id)[-1]
+    assert (last.best_fitness, last.mean_fitness, last.median_fitness, last.mean_size,
+            last.best_size, last.extra["diversity"]) == (
+        stats.best_fitness, stats.mean_fitness, stats.median_fitness, stats.mean_size,
+        stats.best_size, stats.diversity)
+
+    # it resumes as bdf348d's code did: the same asks for generations 3 and 4
+    payloads = engine.ask(state)
+    assert payloads == nxt["generation_3"]["payloads"]
+    fitness = nxt["generation_3"]["fitness"]
+    after = engine.tell(state, np.array(fitness))
+    assert engine.ask(after) == nxt["generation_4"]["payloads"]
+    s = generation_stats(engine, after, 3, len(payloads), 0.5)
+    store.commit_generation(
+        GenerationRecord(run_id, 3, s.best_fitness, s.mean_fitness, s.median_fitness,
+                         s.mean_size, s.best_size, s.evaluations, s.seconds, 2e9,
+                         {"diversity": s.diversity}),
+        [IndividualRecord(run_id, 3, i, p, f) for i, (p, f) in
+         enumerate(zip(payloads, fitness, strict=True))], engine.dumps(after))
+    store.close()
+    again = _sqlite(path)
+    resumed = again.get_run(run_id)
+    assert resumed.generations_done == 4 and resumed.engine_state is not None
+    assert engine.ask(engine.loads(resumed.engine_state)) == nxt["generation_4"]["payloads"]
+    assert [set(i.payload) for i in again.list_individuals(run_id, 3)] == [{"sym", "params"}] * 7
+    assert again.list_individuals(run_id, 0) == stored[0]  # the old rows stay as they were
