@@ -18,7 +18,7 @@ __all__ = ["register"]
 def run_summary(store: Any, run_id: str) -> dict[str, Any]:
     """A run's outcome as JSON: per-generation best fitness and the population hash."""
     from common.config import ExperimentConfig
-    from common.evolution import RunEngine, population_sha256
+    from common.evolution import RunEngine, payload_sha256, population_sha256
 
     run = store.get_run(run_id)
     engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
@@ -27,7 +27,9 @@ def run_summary(store: Any, run_id: str) -> dict[str, Any]:
                            "generations": len(gens),
                            "best_fitness": [g.best_fitness for g in gens]}
     if run.engine_state is not None:
-        out["population_sha256"] = population_sha256(engine, engine.loads(run.engine_state))
+        state = engine.loads(run.engine_state)
+        out["population_sha256"] = population_sha256(engine, state)
+        out["genome_sha256"] = payload_sha256(engine.best(state)[0])  # as `evolve --json`
     validations = store.list_validations(run_id)
     if validations:
         out["validation_success_rate"] = validations[-1].summary.get("success_rate")
@@ -142,6 +144,10 @@ def register(app: typer.Typer) -> None:
         = None,
         no_api: Annotated[bool, typer.Option("--no-api", help="do not serve the REST API")]
         = False,
+        max_attempts: Annotated[int, typer.Option(
+            "--max-attempts", min=1, max=1000,
+            help="attempts a job gets (errors, lost workers, expired leases) before its "
+                 "run fails")] = 5,
     ) -> None:
         """Coordinator + in-process Zenoh router + local workers + REST API, on a SQLite file.
 
@@ -160,7 +166,8 @@ def register(app: typer.Typer) -> None:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
         store = open_store(db)
         coordinator = Coordinator(store, listen=None if router else zenoh_endpoint,
-                                  connect=router, prefix=prefix, zenoh_config=zenoh_config)
+                                  connect=router, prefix=prefix, zenoh_config=zenoh_config,
+                                  max_attempts=max_attempts)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
         endpoint = router or zenoh_endpoint

@@ -19,6 +19,7 @@ prefetched ones back (`released`), send everything, exit 0.
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 import queue
 import signal
@@ -48,6 +49,10 @@ __all__ = ["Worker", "worker_main"]
 
 log = logging.getLogger("plumeforge.worker")
 
+_MAX_ERROR = 4096  # characters of an evaluation error sent back (the message's limit)
+_SEND_RETRY_S = 300.0  # how long a result is retried while the router is away
+_SEND_RETRY_STOPPING_S = 3.0  # ... once the worker is stopping: an exit never hangs on it
+
 
 class Worker:
     """The loop of one worker process."""
@@ -70,6 +75,7 @@ class Worker:
         self._riders: list[ResultMessage] = []  # results to hand back with the next poll
         self._riders_lock = threading.Lock()
         self.stopping = threading.Event()
+        self._stop_by: float | None = None  # monotonic time the last sends give up at
         self.evaluations = 0
         self.session = self._open()
         self.token = self.session.liveliness().declare_token(self.keys.worker(self.worker_id))
@@ -133,25 +139,43 @@ class Worker:
             message = self.outbox.get()
             if message is None:
                 return
-            data = encode(message)
-            for attempt in range(600):  # ~5 minutes of retries while the router is away
-                try:
-                    replies = list(self.session.get(self.keys.result, payload=data,
-                                                    timeout=10.0))
-                    if any(r.ok is not None for r in replies):
-                        break
-                    refusals = [r.err.payload.to_bytes().decode(errors="replace")
-                                for r in replies if r.err is not None]
-                    if refusals:  # the coordinator read it and refused it: so would a resend
-                        log.error("result for job %s refused: %s", message.job_id, refusals[0])
-                        break
-                except Exception as err:
-                    log.warning("result send failed (%s), retry %d", err, attempt)
-                time.sleep(0.5)
+            self._deliver(message)
+
+    def _deliver(self, message: ResultMessage) -> bool:
+        """Send one result until the coordinator answers; True if it took it.
+
+        Retried every 0.5 s while no answer comes (the router is away), for 5
+        minutes; once the worker is stopping, only until 3 s after the stop
+        began: a coordinator that is gone cannot take it, and the job is run
+        again elsewhere anyway.
+        """
+        data = encode(message)
+        give_up = time.monotonic() + _SEND_RETRY_S
+        while True:
+            if self._stop_by is not None:
+                give_up = min(give_up, self._stop_by)
+            try:
+                wait = max(0.1, min(10.0, give_up - time.monotonic()))
+                replies = list(self.session.get(self.keys.result, payload=data, timeout=wait))
+                if any(r.ok is not None for r in replies):
+                    return True
+                refusals = [r.err.payload.to_bytes().decode(errors="replace")
+                            for r in replies if r.err is not None]
+                if refusals:  # the coordinator read it and refused it: so would a resend
+                    log.error("result for job %s refused: %s", message.job_id, refusals[0])
+                    return False
+            except Exception as err:
+                log.warning("result send failed (%s)", err)
+            if time.monotonic() >= give_up:
+                log.error("gave up the result for job %s: no coordinator answered",
+                          message.job_id)
+                return False
+            time.sleep(0.5)
 
     def _release(self, job: JobMessage) -> None:
         self.outbox.put(ResultMessage(job_id=job.job_id, attempt=job.attempt,
-                                      worker_id=self.worker_id, released=True))
+                                      worker_id=self.worker_id, ticket=job.ticket,
+                                      released=True))
 
     # -- evaluating -------------------------------------------------------------------
     def evaluate(self, job: JobMessage) -> ResultMessage:
@@ -169,10 +193,12 @@ class Worker:
         except Exception as exc:  # a bad job: give it back with the reason
             log.exception("job %s failed", job.job_id)
             return ResultMessage(job_id=job.job_id, attempt=job.attempt,
-                                 worker_id=self.worker_id, error=f"{type(exc).__name__}: {exc}")
+                                 worker_id=self.worker_id, ticket=job.ticket,
+                                 error=f"{type(exc).__name__}: {exc}"[:_MAX_ERROR])
         self.evaluations += len(results)
         return ResultMessage(job_id=job.job_id, attempt=job.attempt, worker_id=self.worker_id,
-                             results=results, seconds=time.perf_counter() - t0)
+                             ticket=job.ticket, results=results,
+                             seconds=time.perf_counter() - t0)
 
     def _hand_back(self, result: ResultMessage) -> None:
         """With the next poll if one is about to go, else now on the result key."""
@@ -198,6 +224,7 @@ class Worker:
             self.slots.release()  # fetch the next one while this one is evaluated
             self._hand_back(self.evaluate(job))
         fetcher.join(timeout=self.poll_timeout_s + 1)
+        self._stop_by = time.monotonic() + _SEND_RETRY_STOPPING_S
         with self._riders_lock:  # results left without a poll to ride on
             for result in self._riders:
                 self.outbox.put(result)
@@ -208,10 +235,33 @@ class Worker:
             except queue.Empty:
                 break
         self.outbox.put(None)
-        sender.join(timeout=30)
+        sender.join(timeout=_SEND_RETRY_STOPPING_S + 10)
         self.token.undeclare()
         self.session.close()
         log.info("worker %s stopped after %d evaluations", self.worker_id, self.evaluations)
+
+
+def die_with_parent(poll_s: float = 0.5) -> None:
+    """SIGTERM this process once the process that spawned it is gone (kill -9 of `up`).
+
+    A watch thread compares the parent pid with the one we started under: an
+    orphan is re-parented, so its parent pid changes. It then stops as on
+    SIGTERM (finish the job, give the others back, exit), and never joins
+    the next coordinator beside that one's own workers. Portable, unlike
+    Linux's PR_SET_PDEATHSIG, which fires when the spawning *thread* ends.
+    """
+    parent = multiprocessing.parent_process()
+    if parent is None:  # not spawned by multiprocessing: nobody to outlive
+        return
+    ppid = parent.pid
+
+    def watch() -> None:
+        while os.getppid() == ppid:
+            time.sleep(poll_s)
+        log.warning("parent process %s is gone: stopping", ppid)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 def warm_up() -> None:
@@ -227,8 +277,9 @@ def warm_up() -> None:
 def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
                 warm: bool = True, log_level: str = "INFO",
                 zenoh_config: str | None = None) -> None:
-    """Entry point of one worker process (spawned by `plumeforge worker`)."""
+    """Entry point of one worker process (spawned by `plumeforge worker` or `up`)."""
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    die_with_parent()
     if warm:
         warm_up()
     worker = Worker(connect, prefix, processes=processes, zenoh_config=zenoh_config)

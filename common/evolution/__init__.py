@@ -11,6 +11,7 @@ from common.evolution._local import (
 from common.evolution._runs import (
     RunEngine,
     evaluate_payload,
+    fitness_range,
     genome_of_payload,
     payload_of_genome,
     payload_sha256,
@@ -25,6 +26,7 @@ __all__ = [
     "RunEngine",
     "evaluate_payload",
     "evolve",
+    "fitness_range",
     "generation_stats",
     "genome_of_payload",
     "payload_of_genome",

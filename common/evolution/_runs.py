@@ -54,6 +54,7 @@ __all__ = [
     "RunEngine",
     "controller_of",
     "evaluate_payload",
+    "fitness_range",
     "ga_config_of",
     "genome_of_payload",
     "is_ga",
@@ -68,6 +69,22 @@ __all__ = [
 def is_ga(exp: ExperimentConfig) -> bool:
     """True for the GA methods (EI, IDB), whose payloads are {"genes": [df, r, tau]}."""
     return exp.method in ("ei", "idb")
+
+
+# F1 sums 2 terms, F2 3 and F3 5, each in [0, 1] (common/controllers/_fitness.py)
+_FITNESS_TERMS = {"F1": 2, "F2": 3, "F3": 5}
+_ROUNDING = 1e-6  # slack for float sums at the bounds (t/T = 1 when time runs out)
+
+
+def fitness_range(exp: ExperimentConfig) -> tuple[float, float]:
+    """The values an individual's fitness can take: a result outside is refused.
+
+    GP, GPI and EI: the mean over evaluations of F1, F2 or F3, whose terms d/D,
+    t/T, t_p/t, u and l each lie in [0, 1]. IDB: an RMSE between two maps of
+    probabilities, in [0, 1].
+    """
+    high = 1.0 if exp.method == "idb" else float(_FITNESS_TERMS[exp.fitness])
+    return -_ROUNDING, high + _ROUNDING
 
 
 def primitive_set_of(exp: ExperimentConfig) -> PrimitiveSet:

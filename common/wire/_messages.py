@@ -24,9 +24,10 @@ __all__ = [
     "encode",
 ]
 
-PROTOCOL = 1
+PROTOCOL = 2  # 2: a job's ticket, which its result must carry
 MAX_MESSAGE_BYTES = 16 * 1024 * 1024
 _ID = r"^[A-Za-z0-9_.:-]{1,128}$"
+_TICKET = r"^[0-9a-f]{32}$"
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -55,12 +56,18 @@ class JobMessage(_Message):
     experiment: str  # ExperimentConfig JSON
     items: list[JobItem]
     noop: bool = False  # dispatch benchmarks: return fitness 0 without evaluating
+    # A secret drawn when this attempt is handed to a poller; only that poller's session
+    # receives it (a query's reply goes to its querier alone), and its result or release
+    # must carry it back. Empty until the job is handed out.
+    ticket: Annotated[str, Field(pattern=r"^([0-9a-f]{32})?$")] = ""
 
 
 class ItemResult(_Message):
     index: Annotated[int, Field(ge=0)]
+    # JSON may spell NaN and ±Infinity; the coordinator refuses them (and any fitness
+    # outside the fitness function's range) when it checks the result against its job
     fitness: float
-    metrics: list[dict[str, float]] = []
+    metrics: Annotated[list[dict[str, float]], Field(max_length=1024)] = []
 
 
 class ResultMessage(_Message):
@@ -70,10 +77,11 @@ class ResultMessage(_Message):
     job_id: Annotated[str, Field(pattern=_ID)]
     attempt: Annotated[int, Field(ge=1)]
     worker_id: Annotated[str, Field(pattern=_ID)]
+    ticket: Annotated[str, Field(pattern=_TICKET)]  # the job's, as handed to this worker
     results: list[ItemResult] = []
-    seconds: Annotated[float, Field(ge=0)] = 0.0
+    seconds: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
     released: bool = False  # the worker gives the job back without evaluating it
-    error: str | None = None
+    error: Annotated[str | None, Field(max_length=4096)] = None
 
 
 class Hello(_Message):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import gc
 import logging
@@ -22,6 +23,8 @@ __all__ = ["Coordinator", "CoordinatorError"]
 
 log = logging.getLogger("plumeforge.coordinator")
 
+_MAX_HELLOS = 4096
+
 
 class CoordinatorError(ValueError):
     """A request the coordinator refuses (unknown run, wrong state)."""
@@ -33,7 +36,7 @@ class Coordinator:
     def __init__(self, store: Store, listen: str | None = "tcp/127.0.0.1:7447",
                  connect: str | None = None, prefix: str = "plumeforge",
                  lease_s: float = 120.0, hold_s: float = 5.0,
-                 zenoh_config: str | None = None) -> None:
+                 zenoh_config: str | None = None, max_attempts: int = 5) -> None:
         self.store = store
         self.keys = Keys(prefix)
         self.lease_s = lease_s
@@ -41,11 +44,15 @@ class Coordinator:
         self._save_lock = threading.Lock()  # taken before self._lock, never after
         self._loops: dict[str, RunLoop] = {}
         self._workers: dict[str, dict[str, Any]] = {}
+        # the last Hello of each recent poller: a worker is registered once its
+        # liveliness token is up too (bounded: any client can poll under fresh ids)
+        self._hellos: collections.OrderedDict[str, Hello] = collections.OrderedDict()
         self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
-        self.dispatcher = Dispatcher(on_event=self._event)
+        self.dispatcher = Dispatcher(on_event=self._event, max_attempts=max_attempts)
         self.sizing = JobSizing(self.worker_processes)
         self.transport = CoordinatorTransport(self.dispatcher, self.keys, listen, connect,
                                               hold_s, on_hello=self._hello,
+                                              on_worker_joined=self._joined,
                                               on_worker_left=self._left,
                                               config_file=zenoh_config)
         self._stop = threading.Event()
@@ -79,6 +86,10 @@ class Coordinator:
         for loop in loops:
             loop.join(timeout=10)
         self._stop.set()
+        now = time.time()
+        with self._lock:  # they may stay up, but this coordinator no longer sees them
+            for w in self._workers.values():
+                w["left_at"] = w["left_at"] or now
         self._flush_workers_once()
         self.transport.close()
         self.store.close()
@@ -154,17 +165,39 @@ class Coordinator:
 
     # -- workers ----------------------------------------------------------------------
     def _hello(self, hello: Hello) -> None:
+        """A poll: remember who sent it; register it if its liveliness token is up."""
         with self._lock:  # every poll passes here: no database write under this lock
+            self._hellos[hello.worker_id] = hello
+            self._hellos.move_to_end(hello.worker_id)
+            while len(self._hellos) > _MAX_HELLOS:
+                self._hellos.popitem(last=False)
             known = self._workers.get(hello.worker_id)
-            joined = known is None or known.get("left_at") is not None
-            if joined:
-                self._workers[hello.worker_id] = {"host": hello.host, "pid": hello.pid,
-                                                  "processes": hello.processes,
-                                                  "joined_at": time.time(), "left_at": None,
-                                                  "evaluations": 0}
-        if joined:
-            self._save_workers([hello.worker_id])
-            self._event("worker_joined", {"worker_id": hello.worker_id, "host": hello.host})
+            if known is not None and known["left_at"] is None:
+                return  # the common case: a registered worker polling again
+        if self.dispatcher.is_live(hello.worker_id):
+            self._register(hello.worker_id)
+
+    def _joined(self, worker_id: str) -> None:
+        """A liveliness token came up: register its worker if it has polled already."""
+        self._register(worker_id)
+
+    def _register(self, worker_id: str) -> None:
+        """A worker with a live token and a Hello joins, or rejoins keeping its history."""
+        with self._lock:
+            hello = self._hellos.get(worker_id)
+            known = self._workers.get(worker_id)
+            if hello is None or (known is not None and known["left_at"] is None):
+                return
+            if known is None:
+                self._workers[worker_id] = {"host": hello.host, "pid": hello.pid,
+                                            "processes": hello.processes,
+                                            "joined_at": time.time(), "left_at": None,
+                                            "evaluations": 0}
+            else:  # back after a freeze or a lost link: same id, same counts
+                known["left_at"] = None
+        self._save_workers([worker_id])
+        self._event("worker_joined", {"worker_id": worker_id, "host": hello.host,
+                                      "rejoined": known is not None})
 
     def _left(self, worker_id: str) -> None:
         with self._lock:

@@ -4,9 +4,17 @@ Thread-safe; the Zenoh callbacks, the run loops and the reaper all call in.
 Rules (docs/service.md):
 - a job is (job_id, attempt); only the current attempt's result counts, so a
   late, duplicated or forged result is ignored;
+- each attempt is handed out with a fresh secret ticket, which only the
+  poller's session receives; a result or release counts only with it, so
+  no other client can answer for an attempt, whatever worker id it claims;
+- jobs go only to pollers whose liveliness token is up; a poll from any
+  other id is held until its hold expires and answered empty;
+- a result whose content is wrong (indices, a fitness outside the job's
+  range) is refused, and the job is queued again at once;
 - a job taken by a worker has a lease deadline; past it, or when the
   worker's liveliness token disappears, the job is queued again under a new
-  attempt;
+  attempt; after `max_attempts` attempts (a release does not count) the job
+  fails, and its run with it;
 - a worker's long-poll is held until a job is free or its hold expires,
   which is always before the worker's own get() times out.
 """
@@ -14,14 +22,17 @@ Rules (docs/service.md):
 from __future__ import annotations
 
 import collections
+import hmac
 import logging
+import math
+import secrets
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from common.wire import ItemResult, JobMessage, ResultMessage
+from common.wire import JobMessage, ResultMessage
 
 __all__ = ["Dispatcher", "Job", "PendingQuery"]
 
@@ -35,9 +46,13 @@ class Job:
     message: JobMessage
     on_done: Callable[[Job, ResultMessage], None]  # called once, with the accepted result
     lease_s: float
+    # every fitness of an accepted result lies in [low, high] (the fitness function's range)
+    fitness_range: tuple[float, float] = (-math.inf, math.inf)
+    on_failed: Callable[[Job, str], None] | None = None  # called once if the job fails
     worker_id: str | None = None
     deadline: float = 0.0
     done: bool = False
+    failures: int = 0  # attempts that ended without a result (a release is not one)
     attempts_history: list[tuple[int, str | None, str]] = field(default_factory=list)
 
     @property
@@ -62,13 +77,19 @@ class PendingQuery:
 class Dispatcher:
     """Pending jobs, held polls, in-flight jobs with leases and attempts."""
 
-    def __init__(self, on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+    def __init__(self, on_event: Callable[[str, dict[str, Any]], None] | None = None,
+                 max_attempts: int = 5) -> None:
+        if max_attempts < 1:
+            raise ValueError(f"max_attempts must be >= 1, got {max_attempts}")
         self._lock = threading.RLock()
         self._pending: collections.deque[Job] = collections.deque()
         self._in_flight: dict[str, Job] = {}
         self._jobs: dict[str, Job] = {}
         self._polls: collections.deque[PendingQuery] = collections.deque()
+        self._live: set[str] = set()  # worker ids whose liveliness token is up
+        self._failed: list[tuple[Job, str]] = []  # failed jobs, told outside the lock
         self._on_event = on_event or (lambda kind, data: None)
+        self.max_attempts = max_attempts
         self.rejected = collections.Counter[str]()
 
     # -- submitting ---------------------------------------------------------------
@@ -96,40 +117,85 @@ class Dispatcher:
             self._match()
 
     def _match(self) -> None:
+        """Hand pending jobs to held polls of live workers, oldest poll first."""
         now = time.time()
+        if not self._pending:
+            return
+        waiting: collections.deque[PendingQuery] = collections.deque()
         while self._pending and self._polls:
             query = self._polls.popleft()
             if query.expires_at <= now:
                 query.answer(b"")
-                continue
-            job = self._pending.popleft()
-            job.worker_id = query.worker_id
-            job.deadline = now + job.lease_s
-            self._in_flight[job.job_id] = job
-            job.attempts_history.append((job.attempt, query.worker_id, "taken"))
-            query.answer(job.message.model_dump_json().encode())
-            self._on_event("job_taken", {"job_id": job.job_id, "attempt": job.attempt,
-                                         "worker_id": query.worker_id})
+            elif query.worker_id not in self._live:  # no token (yet): hold, hand nothing
+                waiting.append(query)
+            else:
+                self._hand_out(self._pending.popleft(), query, now)
+        waiting.extend(self._polls)
+        self._polls = waiting
+
+    def _hand_out(self, job: Job, query: PendingQuery, now: float) -> None:
+        job.worker_id = query.worker_id
+        job.deadline = now + job.lease_s
+        job.message = job.message.model_copy(update={"ticket": secrets.token_hex(16)})
+        self._in_flight[job.job_id] = job
+        job.attempts_history.append((job.attempt, query.worker_id, "taken"))
+        query.answer(job.message.model_dump_json().encode())
+        self._on_event("job_taken", {"job_id": job.job_id, "attempt": job.attempt,
+                                     "worker_id": query.worker_id})
+
+    def worker_joined(self, worker_id: str) -> None:
+        """A liveliness token came up: that worker's polls may be handed jobs."""
+        with self._lock:
+            self._live.add(worker_id)
+            self._match()
+
+    def is_live(self, worker_id: str) -> bool:
+        with self._lock:
+            return worker_id in self._live
 
     def worker_left(self, worker_id: str) -> int:
         """Re-queue every job in flight on a worker that vanished; returns how many."""
         with self._lock:
+            self._live.discard(worker_id)
             lost = [j for j in self._in_flight.values() if j.worker_id == worker_id]
             for job in lost:
                 self._requeue(job, "worker left")
+            for q in self._polls:
+                if q.worker_id == worker_id:
+                    q.answer(b"")
             self._polls = collections.deque(q for q in self._polls if q.worker_id != worker_id)
             self._match()
-            return len(lost)
+        self._tell_failures()
+        return len(lost)
 
-    def _requeue(self, job: Job, why: str) -> None:
+    def _requeue(self, job: Job, why: str, counts: bool = True) -> None:
+        """Queue the job again as its next attempt, or fail it after `max_attempts`."""
         self._in_flight.pop(job.job_id, None)
         job.attempts_history.append((job.attempt, job.worker_id, why))
-        job.message = job.message.model_copy(update={"attempt": job.attempt + 1})
+        job.failures += counts
+        if job.failures >= self.max_attempts:
+            job.done = True
+            self._jobs.pop(job.job_id, None)
+            self._failed.append((job, f"job {job.job_id} failed {job.failures} attempt(s); "
+                                      f"the last: {why}"))
+            return
+        job.message = job.message.model_copy(update={"attempt": job.attempt + 1,
+                                                     "ticket": ""})
         job.worker_id = None
         self._pending.appendleft(job)  # lost work goes first: it holds up a generation
         log.info("requeued job %s as attempt %d (%s)", job.job_id, job.attempt, why)
         self._on_event("job_requeued", {"job_id": job.job_id, "attempt": job.attempt,
                                         "why": why})
+
+    def _tell_failures(self) -> None:
+        """Call each failed job's `on_failed` (outside the lock: it may stop its run)."""
+        with self._lock:
+            failed, self._failed = self._failed, []
+        for job, why in failed:
+            log.error("%s", why)
+            self._on_event("job_failed", {"job_id": job.job_id, "why": why})
+            if job.on_failed is not None:
+                job.on_failed(job, why)
 
     def reap(self) -> None:
         """Expire held polls that are due and re-queue jobs whose lease ran out."""
@@ -145,42 +211,59 @@ class Dispatcher:
             for job in [j for j in self._in_flight.values() if j.deadline <= now]:
                 self._requeue(job, "lease expired")
             self._match()
+        self._tell_failures()
 
     # -- results --------------------------------------------------------------------
     def result(self, message: ResultMessage) -> str:
-        """Apply a decoded result; returns "ok" or why it was ignored."""
-        with self._lock:
-            job = self._jobs.get(message.job_id)
-            if job is None or job.done:
-                return self._reject("unknown or finished job", "", message)
-            if message.attempt != job.attempt or self._in_flight.get(job.job_id) is not job:
-                return self._reject("stale attempt", f"{message.attempt}, current {job.attempt}",
-                                    message)
-            if message.worker_id != job.worker_id:
-                return self._reject("wrong worker", f"job taken by {job.worker_id}", message)
-            if message.released or message.error:
-                self._requeue(job, message.error or "released by worker")
-                self._match()
-                return "ok"
-            expected = {item.index for item in job.message.items}
-            got = [r.index for r in message.results]
-            if sorted(got) != sorted(expected) or len(set(got)) != len(got):
-                return self._reject("results do not match the job", "", message)
-            job.done = True
-            self._in_flight.pop(job.job_id, None)
-            self._jobs.pop(job.job_id, None)
+        """Apply a decoded result; returns "ok", "ignored: why" (not this attempt's holder:
+        nothing changes) or "rejected: why" (the holder's result is wrong: the job is
+        queued again)."""
+        try:
+            with self._lock:
+                job, why = self._holder_check(message)
+                if job is None:
+                    return self._reject("ignored", why, message)
+                if message.released or message.error:
+                    self._requeue(job, message.error or "released by worker",
+                                  counts=message.error is not None)
+                    self._match()
+                    return "ok"
+                wrong = _content_error(job, message)
+                if wrong:
+                    self._requeue(job, f"refused result: {wrong}")
+                    self._match()
+                    return self._reject("rejected", wrong, message)
+                job.done = True
+                self._in_flight.pop(job.job_id, None)
+                self._jobs.pop(job.job_id, None)
+        finally:
+            self._tell_failures()
         job.on_done(job, message)  # outside the lock: the run loop may submit more jobs
         self._on_event("job_done", {"job_id": job.job_id, "worker_id": message.worker_id,
                                     "evaluations": len(message.results),
                                     "seconds": message.seconds})
         return "ok"
 
-    def _reject(self, category: str, detail: str, message: ResultMessage) -> str:
-        self.rejected[category] += 1
-        why = f"{category} ({detail})" if detail else category
-        log.warning("ignored result for %s attempt %d from %s: %s", message.job_id,
+    def _holder_check(self, message: ResultMessage) -> tuple[Job | None, str]:
+        """The job if `message` comes from the holder of its current attempt, else why not."""
+        job = self._jobs.get(message.job_id)
+        if job is None or job.done:
+            return None, "unknown or finished job"
+        if message.attempt != job.attempt:
+            return None, f"stale attempt ({message.attempt}, current {job.attempt})"
+        if self._in_flight.get(job.job_id) is not job:
+            return None, f"attempt {job.attempt} is not handed out (queued again)"
+        if not hmac.compare_digest(message.ticket, job.message.ticket):
+            return None, "wrong ticket (not the session this attempt was handed to)"
+        if message.worker_id != job.worker_id:
+            return None, f"wrong worker (job taken by {job.worker_id})"
+        return job, ""
+
+    def _reject(self, verdict: str, why: str, message: ResultMessage) -> str:
+        self.rejected[why.split(" (")[0]] += 1
+        log.warning("%s result for %s attempt %d from %s: %s", verdict, message.job_id,
                     message.attempt, message.worker_id, why)
-        return f"ignored: {why}"
+        return f"{verdict}: {why}"
 
     # -- introspection ----------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
@@ -192,5 +275,19 @@ class Dispatcher:
                     "rejected": dict(self.rejected)}
 
 
-def results_by_index(message: ResultMessage) -> dict[int, ItemResult]:
-    return {r.index: r for r in message.results}
+def _content_error(job: Job, message: ResultMessage) -> str:
+    """Why the holder's result cannot be accepted ("" when it can)."""
+    expected = {item.index for item in job.message.items}
+    got = [r.index for r in message.results]
+    if sorted(got) != sorted(expected) or len(set(got)) != len(got):
+        return "results do not match the job"
+    low, high = job.fitness_range
+    bad = [r for r in message.results if not (math.isfinite(r.fitness)
+                                              and low <= r.fitness <= high)]
+    if bad:
+        return (f"fitness {bad[0].fitness!r} of individual {bad[0].index} is outside "
+                f"[{low}, {high}]")
+    for r in message.results:
+        if not all(math.isfinite(v) for row in r.metrics for v in row.values()):
+            return f"a metric of individual {r.index} is not finite"
+    return ""

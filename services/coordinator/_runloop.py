@@ -24,7 +24,7 @@ import numpy as np
 
 from common.config import ExperimentConfig
 from common.controllers._evaluation import Scenario
-from common.evolution import RunEngine, generation_stats, scenario_of
+from common.evolution import RunEngine, fitness_range, generation_stats, scenario_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
 from services.store import (
@@ -37,7 +37,7 @@ from services.store import (
     ValidationRecord,
 )
 
-__all__ = ["JobSizing", "RunLoop"]
+__all__ = ["JobFailedError", "JobSizing", "RunLoop"]
 
 log = logging.getLogger("plumeforge.run")
 
@@ -70,12 +70,17 @@ class JobSizing:
         return sizes
 
 
+class JobFailedError(RuntimeError):
+    """A job of the generation failed every attempt: the run cannot go on."""
+
+
 class _Collector:
     """Results of one generation, filled from the transport's threads."""
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.results: dict[int, ItemResult] = {}
+        self.failure = ""  # why a job failed for good
         self.cond = threading.Condition()
 
     def add(self, job: Job, message: ResultMessage) -> None:
@@ -84,10 +89,18 @@ class _Collector:
                 self.results.setdefault(item.index, item)
             self.cond.notify_all()
 
-    def wait(self, stop: threading.Event) -> bool:
+    def fail(self, job: Job, why: str) -> None:
         with self.cond:
-            while len(self.results) < self.n and not stop.is_set():
+            self.failure = self.failure or why
+            self.cond.notify_all()
+
+    def wait(self, stop: threading.Event) -> bool:
+        """Until every index is in (True) or the run stops (False); raises JobFailedError."""
+        with self.cond:
+            while len(self.results) < self.n and not stop.is_set() and not self.failure:
                 self.cond.wait(0.2)
+            if self.failure:
+                raise JobFailedError(self.failure)
             return len(self.results) == self.n
 
 
@@ -131,6 +144,7 @@ class RunLoop(threading.Thread):
         self._job_ids: set[str] = set()
         self._writer: ThreadPoolExecutor
         self._exp_json = exp.model_dump_json()
+        self._fitness_range = fitness_range(exp)
         self._scenario: Scenario | None = None  # built once, by the run's thread
 
     def stop(self, reason: str) -> None:
@@ -143,11 +157,20 @@ class RunLoop(threading.Thread):
     # -- the loop -------------------------------------------------------------------
     def run(self) -> None:
         try:
+            self._drop_unfinished_jobs()  # a crashed or paused generation's, redone now
             self._run()
         except Exception as exc:
             log.exception("run %s failed", self.run_id)
             self.store.set_run_status(self.run_id, "failed", f"{type(exc).__name__}: {exc}")
             self.on_event("run_status", {"run_id": self.run_id, "status": "failed"})
+        finally:  # every commit is written by now: drop the rows of what was not finished
+            self._drop_unfinished_jobs()
+
+    def _drop_unfinished_jobs(self) -> None:
+        try:
+            self.store.drop_unfinished_jobs(self.run_id)
+        except Exception:  # observability rows only: never fail a run over them
+            log.exception("dropping the unfinished job rows of run %s failed", self.run_id)
 
     def _run(self) -> None:
         engine = RunEngine(self.exp)
@@ -222,13 +245,16 @@ class RunLoop(threading.Thread):
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
                                  generation=generation, experiment=self._exp_json, items=items,
                                  noop=self.noop)
-            jobs.append(Job(message, collector.add, self.lease_s))
+            jobs.append(Job(message, collector.add, self.lease_s, self._fitness_range,
+                            collector.fail))
         return _Batch(generation, payloads, jobs, collector, t0)
 
     def _collect(self, batch: _Batch) -> dict[int, ItemResult] | None:
         """Wait for every index of the batch (None: stopped before it was complete)."""
-        complete = batch.collector.wait(self.stop_event)
-        self.dispatcher.cancel(batch.job_ids)
+        try:
+            complete = batch.collector.wait(self.stop_event)
+        finally:
+            self.dispatcher.cancel(batch.job_ids)
         return batch.collector.results if complete else None
 
     def _commit(self, engine: RunEngine, state: Any, batch: _Batch,

@@ -3,9 +3,11 @@
 One session, either the embedded router (listening on loopback by default)
 or a client of a standalone router. It declares two queryables, `jobs/next`
 (workers' long-polls, which may carry the results of their finished jobs)
-and `jobs/result`, and a liveliness subscriber on `workers/*`. Every
-incoming message is decoded and validated first; a bad one is logged,
-counted and answered with an error, and reaches nothing else.
+and `jobs/result`, and a liveliness subscriber on `workers/*` (a token
+coming up lets that worker's polls be handed jobs; its going re-queues
+them). Every incoming message is decoded and validated first; a bad one,
+or a result the dispatcher refuses for its content, is logged, counted and
+answered with an error, and reaches nothing else.
 """
 
 from __future__ import annotations
@@ -43,12 +45,14 @@ class CoordinatorTransport:
     def __init__(self, dispatcher: Dispatcher, keys: Keys, listen: str | None,
                  connect: str | None, hold_s: float = 5.0,
                  on_hello: Callable[[Hello], None] | None = None,
+                 on_worker_joined: Callable[[str], None] | None = None,
                  on_worker_left: Callable[[str], None] | None = None,
                  config_file: str | None = None) -> None:
         self.dispatcher = dispatcher
         self.keys = keys
         self.hold_s = hold_s
         self._on_hello = on_hello or (lambda h: None)
+        self._on_joined = on_worker_joined or (lambda w: None)
         self._on_left = on_worker_left or (lambda w: None)
         config = client_config(connect) if connect else router_config(listen or
                                                                      "tcp/127.0.0.1:7447")
@@ -90,6 +94,7 @@ class CoordinatorTransport:
         for result in hello.results:  # finished jobs handed back with the poll
             ack = self.dispatcher.result(result)
             if ack != "ok":  # no poll is held for it: the worker resends on the result key
+                self._refused(ack)
                 _reply_err(query, f"result for {result.job_id}: {ack}")
                 return
             self._count("poll")
@@ -113,6 +118,9 @@ class CoordinatorTransport:
         ack = self.dispatcher.result(message)
         if ack == "ok":
             self._count("result_key")
+        elif self._refused(ack):
+            _reply_err(query, ack)
+            return
         try:
             query.reply(self.keys.result, ack.encode())
             query.drop()
@@ -121,7 +129,10 @@ class CoordinatorTransport:
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         worker_id = str(sample.key_expr).rsplit("/", 1)[-1]
-        if sample.kind == zenoh.SampleKind.DELETE:
+        if sample.kind == zenoh.SampleKind.PUT:
+            self.dispatcher.worker_joined(worker_id)
+            self._on_joined(worker_id)
+        elif sample.kind == zenoh.SampleKind.DELETE:
             lost = self.dispatcher.worker_left(worker_id)
             log.info("worker %s left; %d job(s) re-queued", worker_id, lost)
             self._on_left(worker_id)
@@ -134,6 +145,14 @@ class CoordinatorTransport:
     def _count(self, path: str) -> None:
         with self._count_lock:
             self.results_by_path[path] += 1
+
+    def _refused(self, ack: str) -> bool:
+        """Count a result refused for its content (a bad message); True if it was."""
+        if not ack.startswith("rejected"):
+            return False
+        with self._count_lock:
+            self.bad_messages += 1
+        return True
 
     def _bad(self, query: zenoh.Query, err: Exception) -> None:
         with self._count_lock:

@@ -199,6 +199,15 @@ class Store(abc.ABC):
         """Jobs of a run (optionally one generation)."""
 
     @abc.abstractmethod
+    def drop_unfinished_jobs(self, run_id: str) -> int:
+        """Delete a run's job rows that are not "done"; returns how many.
+
+        Called when a run loop starts (after a crash or a pause, the generation
+        in progress is dispatched again under new job ids) and when it ends, so
+        the rows left describe each committed generation's jobs once.
+        """
+
+    @abc.abstractmethod
     def upsert_worker(self, worker: WorkerRecord) -> None:
         """Insert or update a worker by worker_id."""
 

@@ -204,6 +204,14 @@ class MemoryStore(Store):
         for j in jobs:
             self._jobs[j.job_id] = _copy(j)
 
+    def drop_unfinished_jobs(self, run_id: str) -> int:
+        with self._lock:
+            self._run(run_id)
+            gone = [k for k, j in self._jobs.items() if j.run_id == run_id and j.state != "done"]
+            for k in gone:
+                del self._jobs[k]
+            return len(gone)
+
     def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
         with self._lock:
             found = [j for j in self._jobs.values()

@@ -278,6 +278,13 @@ class SQLAlchemyStore(Store):
         if new:
             s.execute(insert(JobRow), new)
 
+    def drop_unfinished_jobs(self, run_id: str) -> int:
+        with self._write() as s:
+            self._require_runs(s, {run_id})
+            result = s.execute(delete(JobRow).where(JobRow.run_id == run_id,
+                                                    JobRow.state != "done"))
+            return int(cast(Any, result).rowcount or 0)
+
     def list_jobs(self, run_id: str, generation: int | None = None) -> list[JobRecord]:
         q = select(JobRow).where(JobRow.run_id == run_id)
         if generation is not None:

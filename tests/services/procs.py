@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import httpx
 import yaml
 
 PLUMEFORGE = [sys.executable, "-m", "common.cli"]
@@ -113,4 +114,79 @@ def local_reference(exp: Path) -> dict[str, Any]:
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     return {"best_fitness": [h["best_fitness"] for h in result["history"]],
-            "population_sha256": result["population_sha256"]}
+            "population_sha256": result["population_sha256"],
+            "genome_sha256": result["genome_sha256"]}
+
+
+class Up:
+    """`plumeforge up` on free ports, with its API."""
+
+    def __init__(self, tmp: Path, *args: str) -> None:
+        self.port, self.endpoint = free_port(), f"tcp/127.0.0.1:{free_port()}"
+        self.db, self.log = tmp / "up.db", tmp / "up"
+        self.proc = spawn("up", "--db", str(self.db), "--zenoh", self.endpoint,
+                          "--port", str(self.port), *args, log=self.log)
+        self.http = httpx.Client(base_url=f"http://127.0.0.1:{self.port}", timeout=30)
+        wait_for(self._healthy, 120, "the API")
+
+    def _healthy(self) -> bool:
+        assert self.proc.poll() is None, self.stderr()
+        try:
+            return self.http.get("/api/health").status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    def stderr(self) -> str:
+        return self.log.with_suffix(".err").read_text()[-4000:]
+
+    def workers(self) -> dict[str, Any]:
+        return dict(self.http.get("/api/workers").json())
+
+    def submit(self, experiment: dict[str, Any]) -> str:
+        r = self.http.post("/api/runs", json=experiment)
+        assert r.status_code == 201, r.text
+        return str(r.json()["run_id"])
+
+    def run(self, run_id: str) -> dict[str, Any]:
+        return dict(self.http.get(f"/api/runs/{run_id}").json())
+
+    def wait(self, run_id: str, timeout: float = 600) -> dict[str, Any]:
+        wait_for(lambda: self.run(run_id)["status"] in ("finished", "failed", "cancelled"),
+                 timeout, f"run {run_id} to end")
+        return self.run(run_id)
+
+    def best_fitness(self, run_id: str) -> list[float]:
+        return [g["best_fitness"] for g in
+                self.http.get(f"/api/runs/{run_id}/generations").json()]
+
+    def close(self) -> None:
+        self.http.close()
+        stop(self.proc)
+
+
+def children(pid: int) -> list[int]:
+    """Processes whose parent is `pid` (from /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def is_worker(pid: int) -> bool:
+    try:
+        return b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False

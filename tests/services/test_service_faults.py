@@ -7,15 +7,19 @@ every individual stored once.
 from __future__ import annotations
 
 import signal
-import time
+import subprocess
 from pathlib import Path
 
+import httpx
 import pytest
 
+from services.store import open_store
 from tests.services.procs import (
+    children,
     committed_generations,
     free_port,
     individuals_per_generation,
+    is_worker,
     last_json,
     local_reference,
     max_job_attempt,
@@ -35,21 +39,36 @@ def _check(tmp: Path, db: Path, out: Path, reference: dict) -> None:
     assert summary["status"] == "finished"
     assert summary["best_fitness"] == reference["best_fitness"]
     assert summary["population_sha256"] == reference["population_sha256"]
+    assert summary["genome_sha256"] == reference["genome_sha256"]  # as `evolve --json` says
     per_gen = individuals_per_generation(db)
     assert sorted(per_gen) == list(range(SLOW["generations"]))
     first = per_gen[0][0]
     for _generation, (rows, distinct) in per_gen.items():
         assert rows == distinct  # no individual counted twice
     assert first == SLOW["population"]
+    _check_job_rows(db, summary["run_id"])
+
+
+def _check_job_rows(db: Path, run_id: str) -> None:
+    """A finished run's job rows: all done, each individual of each generation in one."""
+    store = open_store(db)
+    try:
+        jobs = store.list_jobs(run_id)
+    finally:
+        store.close()
+    assert {j.state for j in jobs} == {"done"}
+    for generation in range(SLOW["generations"]):
+        indices = sorted(i for j in jobs if j.generation == generation for i in j.indices)
+        assert indices == list(range(SLOW["population"])), generation
 
 
 def test_worker_killed_mid_generation(tmp_path: Path) -> None:
     exp = write_experiment(tmp_path, **SLOW)
     reference = local_reference(exp)
-    db, port = tmp_path / "run.db", free_port()
+    db, port, api = tmp_path / "run.db", free_port(), free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     up = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint, "--submit",
-               str(exp), "--exit-when-done", "--json", log=tmp_path / "up")
+               str(exp), "--exit-when-done", "--json", "--port", str(api), log=tmp_path / "up")
     workers = [spawn("worker", "--connect", endpoint, "--processes", "1",
                      log=tmp_path / "worker0")]
     try:
@@ -57,7 +76,7 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
         # a second worker joins; the first, alone until now, is busy with generation 1
         workers.append(spawn("worker", "--connect", endpoint, "--processes", "1",
                              log=tmp_path / "worker1"))
-        time.sleep(0.2)
+        wait_for(lambda: _jobs_held(api, workers[0]) >= 1, 60, "worker 0 to hold a job")
         stop(workers[0], signal.SIGKILL)  # kill -9 in the middle of a generation
         assert committed_generations(db) < SLOW["generations"]
         assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
@@ -66,6 +85,13 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
             stop(p)
     _check(tmp_path, db, tmp_path / "up.out", reference)
     assert max_job_attempt(db) >= 2  # the dead worker's jobs were handed out again
+
+
+def _jobs_held(api_port: int, worker: subprocess.Popen[bytes]) -> int:
+    """Jobs in flight on the evaluating process that `plumeforge worker` spawned."""
+    (pid,) = [p for p in children(worker.pid) if is_worker(p)]
+    rows = httpx.get(f"http://127.0.0.1:{api_port}/api/workers", timeout=10).json()["workers"]
+    return sum(w["jobs_in_flight"] for w in rows if f"-{pid}-" in w["worker_id"])
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["kill-9", "sigterm"])

@@ -28,6 +28,8 @@ from tests.services.procs import (
     write_experiment,
 )
 
+GUESS = "f" * 32  # a forger's ticket: the real ones only reach the session handed the job
+
 
 def _job_ids(db: Path) -> list[tuple[str, int]]:
     with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
@@ -63,24 +65,29 @@ def test_forged_results_are_dropped_and_the_run_is_unchanged(tmp_path: Path) -> 
             replies["oversized"] = _send(session, keys.result, b"{" * (MAX_MESSAGE_BYTES + 10))
             replies["schema"] = _send(session, keys.result, b'{"job_id": 5}')
             replies["unknown"] = _send(session, keys.result, encode(ResultMessage(
-                job_id="no.such.job", attempt=1, worker_id="mallory", results=bogus)))
+                job_id="no.such.job", attempt=1, worker_id="mallory",
+                ticket=GUESS, results=bogus)))
             replies["stale"] = _send(session, keys.result, encode(ResultMessage(
-                job_id=job_id, attempt=attempt + 50, worker_id="mallory", results=bogus)))
+                job_id=job_id, attempt=attempt + 50, worker_id="mallory",
+                ticket=GUESS, results=bogus)))
             replies["impostor"] = _send(session, keys.result, encode(ResultMessage(
-                job_id=job_id, attempt=attempt, worker_id="mallory", results=bogus)))
+                job_id=job_id, attempt=attempt, worker_id="mallory",
+                ticket=GUESS, results=bogus)))
             replies["bad_poll"] = _send(session, keys.next_job, b"\x01\x02")
             # results riding on a poll: another worker's, an unknown job's, an impostor's
-            theirs = ResultMessage(job_id=job_id, attempt=attempt, worker_id="eve",
+            theirs = ResultMessage(job_id=job_id, attempt=attempt, worker_id="eve", ticket=GUESS,
                                    results=bogus)
             replies["poll_theirs"] = _send(session, keys.next_job, encode(Hello(
                 worker_id="mallory")).replace(b'"results":[]',
                                               b'"results":[' + encode(theirs) + b"]"))
             replies["poll_unknown"] = _send(session, keys.next_job, encode(Hello(
                 worker_id="mallory", results=[ResultMessage(
-                    job_id="no.such.job", attempt=1, worker_id="mallory", results=bogus)])))
+                    job_id="no.such.job", attempt=1, worker_id="mallory",
+                ticket=GUESS, results=bogus)])))
             replies["poll_impostor"] = _send(session, keys.next_job, encode(Hello(
                 worker_id="mallory", results=[ResultMessage(
-                    job_id=job_id, attempt=attempt, worker_id="mallory", results=bogus)])))
+                    job_id=job_id, attempt=attempt, worker_id="mallory",
+                ticket=GUESS, results=bogus)])))
             time.sleep(0.5)
         assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
     finally:
@@ -99,3 +106,4 @@ def test_forged_results_are_dropped_and_the_run_is_unchanged(tmp_path: Path) -> 
     assert min(summary["best_fitness"]) > -1e8  # no forged fitness got in
     assert summary["best_fitness"] == reference["best_fitness"]
     assert summary["population_sha256"] == reference["population_sha256"]
+    assert summary["genome_sha256"] == reference["genome_sha256"]  # as `evolve --json` says

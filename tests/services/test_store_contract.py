@@ -302,6 +302,20 @@ def test_jobs_upsert_and_list(store: Store) -> None:
     assert len(store.list_jobs("r1")) == 4
 
 
+def test_dropping_unfinished_jobs_keeps_the_done_ones(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.create_run(rec.run("r2"))
+    store.upsert_jobs([_job("a", 0, "done"), _job("b", 1, "queued"), _job("c", 1, "running"),
+                       _job("d", 1, "requeued"), _job("e", 1, "cancelled")])
+    store.upsert_jobs([JobRecord("x", "r2", 0, 1, "queued", None, None, [0], 0.0)])
+    assert store.drop_unfinished_jobs("r1") == 4
+    assert [j.job_id for j in store.list_jobs("r1")] == ["a"]
+    assert [j.job_id for j in store.list_jobs("r2")] == ["x"]  # another run's rows stay
+    assert store.drop_unfinished_jobs("r1") == 0
+    with pytest.raises(StoreError, match="unknown run"):
+        store.drop_unfinished_jobs("ghost")
+
+
 def test_commit_generation_upserts_its_jobs_in_the_same_transaction(store: Store) -> None:
     store.create_run(rec.run("r1"))
     store.upsert_jobs([_job("j0", 0), _job("j1", 0)])  # queued when generation 0 went out

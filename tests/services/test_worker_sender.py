@@ -14,7 +14,8 @@ from workers import Worker
 
 
 def _result(job_id: str) -> ResultMessage:
-    return ResultMessage(job_id=job_id, attempt=1, worker_id="w-1", released=True)
+    return ResultMessage(job_id=job_id, attempt=1, worker_id="w-1", ticket="0" * 32,
+                         released=True)
 
 
 def test_a_refused_result_is_not_resent_and_an_accepted_one_ends_its_retries() -> None:

@@ -18,13 +18,15 @@ from common.wire import (
     encode,
 )
 
+T = "0123456789abcdef" * 2  # a ticket as the coordinator draws them
+
 
 def test_round_trips_keep_infinity_and_payloads() -> None:
     job = JobMessage(job_id="r1.0.0.ab", attempt=2, run_id="r1", generation=3,
                      experiment="{}", items=[JobItem(index=4, payload={"sym": [1, 2],
                                                                       "par": [[None, 0.5]]})])
     assert decode(JobMessage, encode(job)) == job
-    res = ResultMessage(job_id="r1.0.0.ab", attempt=2, worker_id="w-1",
+    res = ResultMessage(job_id="r1.0.0.ab", attempt=2, worker_id="w-1", ticket=T,
                         results=[ItemResult(index=4, fitness=math.inf,
                                             metrics=[{"success": 1.0}])])
     back = decode(ResultMessage, encode(res))
@@ -37,6 +39,9 @@ def test_round_trips_keep_infinity_and_payloads() -> None:
     b'{"job_id":"a","attempt":0,"worker_id":"w"}',  # attempt < 1
     b'{"job_id":"a","attempt":1,"worker_id":"w","extra":1}',  # unknown field
     b'{"protocol":99,"job_id":"a","attempt":1,"worker_id":"w"}',
+    b'{"job_id":"a","attempt":1,"worker_id":"w"}',  # no ticket
+    b'{"job_id":"a","attempt":1,"worker_id":"w","ticket":"not-a-ticket"}',
+    b'{"job_id":"a","attempt":1,"worker_id":"w","ticket":"%s","seconds":NaN}' % T.encode(),
 ])
 def test_malformed_results_are_wire_errors(data: bytes) -> None:
     with pytest.raises(WireError):
@@ -51,7 +56,7 @@ def test_oversized_messages_are_refused_before_parsing() -> None:
 
 
 def test_a_poll_carries_its_workers_finished_jobs() -> None:
-    results = [ResultMessage(job_id=f"r1.0.{k}.ab", attempt=1, worker_id="w-1",
+    results = [ResultMessage(job_id=f"r1.0.{k}.ab", attempt=1, worker_id="w-1", ticket=T,
                              results=[ItemResult(index=k, fitness=0.5 * k)]) for k in range(3)]
     hello = Hello(worker_id="w-1", processes=2, results=results)
     back = decode(Hello, encode(hello))
@@ -60,12 +65,12 @@ def test_a_poll_carries_its_workers_finished_jobs() -> None:
 
 
 def test_a_poll_carrying_another_workers_result_or_too_many_is_refused() -> None:
-    other = ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-2")
+    other = ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-2", ticket=T)
     data = encode(Hello(worker_id="w-1")).replace(b'"results":[]',
                                                   b'"results":[' + encode(other) + b"]")
     with pytest.raises(WireError, match="from worker 'w-2', the poll from 'w-1'"):
         decode(Hello, data)
-    mine = encode(ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-1"))
+    mine = encode(ResultMessage(job_id="r1.0.0.ab", attempt=1, worker_id="w-1", ticket=T))
     data = encode(Hello(worker_id="w-1")).replace(b'"results":[]',
                                                   b'"results":[' + b",".join([mine] * 65) + b"]")
     with pytest.raises(WireError, match="results"):
