@@ -80,7 +80,11 @@ class WindConfig(_Model):
     turbulence_std_mps: Annotated[float, Field(ge=0, le=5)] = 0.001  # W_v, per step per vertex
     grid_spacing_m: Annotated[float, Field(gt=0.05, le=100)] = 2.8  # Δg
     diffusivity_m2ps: Annotated[float, Field(ge=0, le=100)] = 8.0  # K_x
-    boundary: Literal["inflow", "neumann"] = "inflow"
+    # the upwind column held at the inflow wind, the other edges copying their inner
+    # neighbours ("inflow"), or copying only flow that leaves the arena ("outflow": a
+    # normal component that would enter is held at 0), or every edge copying ("neumann");
+    # docs/simulator.md, "Wind boundaries"
+    boundary: Literal["inflow", "outflow", "neumann"] = "inflow"
 
 
 class FilamentConfig(_Model):

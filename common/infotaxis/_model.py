@@ -120,6 +120,8 @@ def detection_rate(dx: float, dy: float, wx: float, wy: float, speed: float, df:
     """Mean hits per second at displacement (dx, dy) m from the source (eq. 2.21).
 
     (wx, wy) is the unit vector the wind blows towards, `speed` its mean (m/s).
+    λ > 0 for a finite speed; λ = 0 (a ZeroDivisionError below) only for an
+    infinite one, i.e. a diverged wind, which generate_instance now refuses.
     """
     d = max(math.sqrt(dx * dx + dy * dy), d_min)
     lam = correlation_length(df, tau, speed)

@@ -23,6 +23,7 @@ from common.sim._tape import PlumeTape, World, tape_nbytes
 from common.sim._wind import (
     BOUNDARY_INFLOW,
     BOUNDARY_NEUMANN,
+    BOUNDARY_OUTFLOW,
     grid_shape,
     interpolate_wind,
     stable_substeps,
@@ -32,6 +33,7 @@ from common.sim._wind import (
 __all__ = [
     "BOUNDARY_INFLOW",
     "BOUNDARY_NEUMANN",
+    "BOUNDARY_OUTFLOW",
     "PUFF_NORM",
     "EnvironmentInstance",
     "PlumeMaps",

@@ -27,7 +27,9 @@ from common.sim._tape import PlumeTape, World, tape_nbytes
 from common.sim._wind import (
     BOUNDARY_INFLOW,
     BOUNDARY_NEUMANN,
+    BOUNDARY_OUTFLOW,
     grid_shape,
+    needs_outflow_edges,
     stable_substeps,
     wind_substep,
 )
@@ -106,7 +108,7 @@ def generate_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstan
     q_ng = np.array([s.emission_mgps * 1e6 / s.filament_rate_hz for s in config.sources])
     rate = np.array([s.filament_rate_hz for s in config.sources])
     n_warm = round(config.effective_warmup_s / config.dt_s)
-    boundary = BOUNDARY_INFLOW if w.boundary == "inflow" else BOUNDARY_NEUMANN
+    boundary = _BOUNDARIES[w.boundary]
     n_total = n_warm + config.n_steps
     # Wind noise N(0, Wv) for every step and vertex, drawn by numpy's PCG64 (a
     # vectorised ziggurat, ~5x faster than numba's per-draw normal).
@@ -124,9 +126,34 @@ def generate_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstan
         f.max_filaments, f.concentration_cutoff_ngm3,
     )
     wind_u, wind_v, offsets, fil_x, fil_y, fil_r, fil_peak, fil_reach2, frame_box = arrays
+    _require_finite_wind(wind_u, wind_v, config, seed)
     tape = PlumeTape(config.dt_s, w.grid_spacing_m, wind_u, wind_v, offsets, fil_x, fil_y,
                      fil_r, fil_peak, fil_reach2, frame_box, sources)
     return EnvironmentInstance(config, seed, tape, make_world(config))
+
+
+_BOUNDARIES = {"inflow": BOUNDARY_INFLOW, "outflow": BOUNDARY_OUTFLOW,
+               "neumann": BOUNDARY_NEUMANN}
+
+
+def _require_finite_wind(wind_u: np.ndarray, wind_v: np.ndarray, config: EnvironmentConfig,
+                         seed: int) -> None:
+    """Raise ValueError naming the first frame whose wind (m/s) is not finite.
+
+    A diverged wind model must fail here, where it happens, not as NaN
+    headings or a division by a zero correlation length inside an episode.
+    """
+    ok = np.isfinite(wind_u).all(axis=(1, 2)) & np.isfinite(wind_v).all(axis=(1, 2))
+    if not ok.all():
+        w = config.wind
+        hint = ""
+        if w.boundary != "outflow" and needs_outflow_edges(w.grid_spacing_m,
+                                                           w.diffusivity_m2ps, w.speed_mps):
+            hint = ("; a reversed flow entering through an edge can run away on this grid: "
+                    "set wind.boundary: outflow (docs/simulator.md)")
+        raise ValueError(f"environment {config.name!r}, instance {seed}: the wind model "
+                         f"diverged (not finite from frame {int(np.argmin(ok))} of {ok.size})"
+                         f"{hint}")
 
 
 @lru_cache(maxsize=64)

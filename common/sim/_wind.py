@@ -9,6 +9,15 @@ by forward Euler with central first differences over 2Δg and second
 differences over Δg² (the thesis prints 2Δg there, a typo), in sub-steps
 small enough for the explicit scheme to be stable, then adds zero-mean
 Gaussian noise of std Wv to every vertex once per simulation step.
+
+Boundaries (``wind.boundary``): ``inflow`` (the default, ``BOUNDARY_INFLOW``)
+holds the upwind column at the inflow wind and lets the other edges copy
+their inner neighbours; ``outflow`` (``BOUNDARY_OUTFLOW``, :func:`outflow_only`)
+does the same except that a normal component that would enter the arena
+through those edges is held at 0, which the grids where a reversed flow
+entering there could run away need (:func:`needs_outflow_edges`: the
+meandering and intermittent environments); ``neumann`` lets every edge copy
+its inner neighbours.
 """
 
 from __future__ import annotations
@@ -21,14 +30,18 @@ from numba import njit
 __all__ = [
     "BOUNDARY_INFLOW",
     "BOUNDARY_NEUMANN",
+    "BOUNDARY_OUTFLOW",
     "grid_shape",
     "interpolate_wind",
+    "needs_outflow_edges",
+    "outflow_only",
     "stable_substeps",
     "wind_substep",
 ]
 
 BOUNDARY_INFLOW = 0  # upwind column held at the inflow wind, other edges zero-gradient
 BOUNDARY_NEUMANN = 1  # every edge zero-gradient (the mean wind may drift)
+BOUNDARY_OUTFLOW = 2  # as BOUNDARY_INFLOW, but no flow enters through the other edges
 
 
 def grid_shape(width_m: float, height_m: float, spacing_m: float) -> tuple[int, int]:
@@ -58,24 +71,58 @@ def stable_substeps(dt_s: float, spacing_m: float, diffusivity: float, speed_mps
     return max(1, math.ceil(dt_s / min(limits) - 1e-12))
 
 
+def needs_outflow_edges(spacing_m: float, diffusivity: float, speed_mps: float) -> bool:
+    """Whether the zero-gradient edges must be outflow-only (BOUNDARY_OUTFLOW).
+
+    An edge that copies its inner neighbour lets a reversed flow in with no
+    upstream data: the central difference next to it is then ≈ 0 and that
+    flow grows as u_t ≈ −u²/(2Δg) against diffusion κu/Δg², so it runs away
+    to ±inf once |u| > 2κ/Δg (cell Péclet number 2). That is within reach when
+    the speeds the sub-steps are sized for (3× the inflow, stable_substeps)
+    exceed 2κ/Δg: the meandering and intermittent environments (0.8 m/s on
+    their 10 m grid; 2 of the intermittent validation instances ran away),
+    not the stable one (2.9 m/s vs 1.5) or the wind tunnel, whose edges keep
+    copying.
+    """
+    kappa = 0.5 * diffusivity
+    return 3.0 * max(speed_mps, 0.1) * spacing_m > 2.0 * kappa
+
+
+@njit(cache=True, inline="always")
+def outflow_only(inner: float, outward: float) -> float:
+    """Normal wind component (m/s) at an outflow edge, from its inner vertex.
+
+    `outward` is +1 or −1, the sign of a component leaving the arena there.
+    The edge copies the inner value while it leaves the arena (or is zero)
+    and holds 0 where it would enter (see :func:`needs_outflow_edges`), so
+    where the flow leaves nothing changes.
+    """
+    return inner if inner * outward >= 0.0 else 0.0
+
+
 @njit(cache=True)
 def _apply_boundary(u: np.ndarray, v: np.ndarray, inflow_u: float, inflow_v: float,
                     boundary: int) -> None:
     ny, nx = u.shape
+    outflow = boundary == BOUNDARY_OUTFLOW
     for i in range(nx):  # bottom and top rows copy their inner neighbours
         u[0, i] = u[1, i]
-        v[0, i] = v[1, i]
         u[ny - 1, i] = u[ny - 2, i]
-        v[ny - 1, i] = v[ny - 2, i]
-    for j in range(ny):  # downwind column zero-gradient, upwind column inflow or zero-gradient
-        u[j, nx - 1] = u[j, nx - 2]
-        v[j, nx - 1] = v[j, nx - 2]
-        if boundary == BOUNDARY_INFLOW:
-            u[j, 0] = inflow_u
-            v[j, 0] = inflow_v
+        if outflow:  # v leaves downwards at the bottom, upwards at the top
+            v[0, i] = outflow_only(v[1, i], -1.0)
+            v[ny - 1, i] = outflow_only(v[ny - 2, i], 1.0)
         else:
+            v[0, i] = v[1, i]
+            v[ny - 1, i] = v[ny - 2, i]
+    for j in range(ny):  # downwind column zero-gradient, upwind column inflow or zero-gradient
+        u[j, nx - 1] = outflow_only(u[j, nx - 2], 1.0) if outflow else u[j, nx - 2]
+        v[j, nx - 1] = v[j, nx - 2]
+        if boundary == BOUNDARY_NEUMANN:
             u[j, 0] = u[j, 1]
             v[j, 0] = v[j, 1]
+        else:
+            u[j, 0] = inflow_u
+            v[j, 0] = inflow_v
 
 
 @njit(cache=True)

@@ -2,7 +2,7 @@
 name: intermittent
 description: "Intermittent-meandering plume: Ws 1.0 m/s, Wv 0.1, wind grid 10 m, Fr 0.05 Hz, gamma 0.05 (thesis Table 4.1)"
 arena: {width_m: 40.0, height_m: 40.0}
-wind: {speed_mps: 1.0, turbulence_std_mps: 0.1, grid_spacing_m: 10.0, diffusivity_m2ps: 8.0}
+wind: {speed_mps: 1.0, turbulence_std_mps: 0.1, grid_spacing_m: 10.0, diffusivity_m2ps: 8.0, boundary: outflow}
 filaments: {initial_radius_m: 0.0316, growth_rate_m2ps: 0.05, random_motion_frac: 0.05}
 sources:
   - region: {x_min: 8.0, x_max: 14.0, y_min: 19.2, y_max: 21.2}

@@ -81,13 +81,20 @@ def test_compile_errors_name_the_first_node_at_fault() -> None:
     assert ok.op.tolist() == [2, 14, 18] and ok.infotaxis.size > 0
 
 
-@pytest.mark.parametrize("parts,robots", [((0, 0, 0, 0), 1), ((7, 12, 499, 2), 3),
-                                          ((0x5EED_7A11, 29), 5)])
+@pytest.mark.parametrize("parts,robots,pinned", [((0, 0, 0, 0), 1, 1484405855),
+                                                 ((7, 12, 499, 2), 3, 818699363),
+                                                 ((0x5EED_7A11, 29), 5, 47324189)])
 def test_episode_start_gives_the_poses_and_seed_of_two_separate_draws(
-        parts: tuple[int, ...], robots: int) -> None:
+        parts: tuple[int, ...], robots: int, pinned: int) -> None:
+    """The kernel seed is the first 32-bit word of SeedSequence(parts)'s state, shifted
+    right by one (31 bits for numba's generator), written out here rather than through
+    kernel_seed; `pinned` is its value (numpy 2.x), so a changed formula or SeedSequence
+    — which changes every episode's motion noise — fails here."""
     config = load_environment("meandering")
     poses, seed = episode_start(config, "corner", parts[-1], robots, parts, make_world(config))
     expected = start_poses(config, "corner", parts[-1], robots, np.random.default_rng(list(parts)))
     np.testing.assert_array_equal(poses, expected)
-    assert seed == derive_seed(*parts)
+    word = np.random.SeedSequence(list(parts)).generate_state(1, dtype=np.uint32)[0]
+    assert seed == int(word) >> 1 == pinned
+    assert derive_seed(*parts) == pinned  # the evaluation seeds use the same formula
     assert 0 <= seed < 2**31

@@ -8,6 +8,7 @@ import pytest
 from common.config import load_environment
 from common.controllers._compile import compile_controller
 from common.controllers._episode import run_episode
+from common.controllers._text import parse_controller
 from common.gp import node_mutation, osl_primitives, random_tree
 from common.sim import cached_instance, start_poses
 from tests.conftest import environment
@@ -55,15 +56,57 @@ def test_kernel_equals_reference_on_random_trees(env: str, team: bool, robots: i
     assert moved >= 10  # the trees did drive the robots around
 
 
-def test_kernel_equals_reference_with_obstacles() -> None:
-    config = environment("stable", **{"arena.obstacles": [
-        {"kind": "rect", "x_min": 30.0, "x_max": 33.0, "y_min": 3.0, "y_max": 9.0},
-        {"kind": "circle", "x": 35.0, "y": 20.0, "radius_m": 1.0}]})
+RECT = (30.0, 3.0, 33.0, 9.0)  # x_min, y_min, x_max, y_max (m)
+CIRCLE = (35.0, 20.0, 1.0)  # x, y, radius (m)
+CONTACT_TOL_M = 1e-3  # a blocked step is bisected to within 0.25 m / 2¹² = 6e-5 m
+
+
+def _surface_distance(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (m) from robot centres xy [..., 2] to the rectangle's and the circle's
+    surfaces; a robot of radius r touches an obstacle at distance r."""
+    x, y = xy[..., 0], xy[..., 1]
+    dx = np.maximum(np.maximum(RECT[0] - x, 0.0), x - RECT[2])
+    dy = np.maximum(np.maximum(RECT[1] - y, 0.0), y - RECT[3])
+    return np.hypot(dx, dy), np.hypot(x - CIRCLE[0], y - CIRCLE[1]) - CIRCLE[2]
+
+
+@pytest.mark.parametrize(("influence_m", "gap_m", "first_step"), [
+    (0.6, 0.0005, 0),  # default repulsion: robots start touching and are pushed off
+    (0.05, 0.3, 1),  # weak repulsion: robots drive into the obstacles, blocked steps
+])
+def test_kernel_equals_reference_with_obstacle_contact(influence_m: float, gap_m: float,
+                                                       first_step: int) -> None:
+    """Robot 0 starts gap_m off the rectangle's east face, robot 1 off the circle's,
+    both facing west, upwind (the wind blows along +x), so upwind motions and
+    random trees drive them into the obstacles; contact must happen on both at or
+    after `first_step` (default repulsion keeps a driving robot ≥ 0.2 m off)."""
+    config = environment("stable", **{"robot.obstacle_influence_m": influence_m,
+                                      "arena.obstacles": [
+        {"kind": "rect", "x_min": RECT[0], "x_max": RECT[2], "y_min": RECT[1],
+         "y_max": RECT[3]},
+        {"kind": "circle", "x": CIRCLE[0], "y": CIRCLE[1], "radius_m": CIRCLE[2]}]})
     instance = cached_instance(config, 1)
-    pset, trees = _trees(False, 6, seed=9)
-    rng = np.random.default_rng(2)
+    r = instance.world.robot_radius_m
+    pset, trees = _trees(False, 5, seed=9)
+    trees = [parse_controller(text, pset) for text in (
+        "moveUpwind(d = 1.0)", "wanderUpwind()",
+        "if SO() then\n  wanderUpwind()\nelse\n  wanderCrosswind()")] + trees
+    closest = np.full((len(trees), 2), np.inf)  # per episode: rectangle, circle
     for k, genome in enumerate(trees):
-        poses = start_poses(config, "border", k, 2, rng)
-        got = run_episode(compile_controller(pset, genome), instance, poses, 7 + k, record=True)
-        ref_traj, _ = ReferenceEpisode(pset, genome, instance, poses, 7 + k, False).run()
+        f = k / len(trees)
+        poses = np.array([[RECT[2] + r + gap_m, 3.5 + 5.0 * f, np.pi],
+                          [CIRCLE[0] + CIRCLE[2] + r + gap_m, 19.7 + 0.6 * f, np.pi]])
+        got = run_episode(compile_controller(pset, genome), instance, poses, 7 + k,
+                          record=True)
+        ref_traj, ref_success = ReferenceEpisode(pset, genome, instance, poses, 7 + k,
+                                                 False).run()
+        assert got.trajectory is not None
         np.testing.assert_array_equal(got.trajectory, ref_traj)
+        np.testing.assert_array_equal(got.success_step, ref_success)
+        d_rect, d_circle = _surface_distance(got.trajectory[first_step:, :, :2]
+                                             .astype(np.float64))
+        closest[k] = d_rect[:, 0].min(), d_circle[:, 1].min()
+        assert min(d_rect.min(), d_circle.min()) >= r - 1e-5  # never inside one
+    assert closest[:, 0].min() <= r + CONTACT_TOL_M, f"no rectangle contact: {closest[:, 0]}"
+    assert closest[:, 1].min() <= r + CONTACT_TOL_M, f"no circle contact: {closest[:, 1]}"
+    assert (closest <= r + CONTACT_TOL_M).sum() >= len(trees)  # in many episodes

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -23,6 +25,7 @@ from common.gp import (
     merge_rows,
     osl_primitives,
 )
+from common.gp._lcs import align
 from tests.gp.gp_strategies import pset_and_pair, trees
 
 Case = tuple[PrimitiveSet, Genome, Genome]
@@ -186,14 +189,99 @@ def test_merge_rule_spec_item_6(vals: list[int], nums: list[float], pick: int) -
     assert out[from_d] == nd[from_d] and out[from_i] == ni[from_i]  # k = 1 from N_d
 
 
+def _same_row(x: np.ndarray, y: np.ndarray) -> bool:
+    return bool(np.array_equal(x, y, equal_nan=True))
+
+
+def _is_one_step_child(pset: PrimitiveSet, a: Genome, b: Genome, child: Genome) -> bool:
+    """Whether `child` is A after one GSynGP operation towards B at aligned columns
+    (written from the module docstring of _gsyngp_kernel, not from the kernel).
+
+    A kept node is A's node of its column, symbol and parameter row; an inserted
+    node is B's node of its column; a replacement is B's node of its column with
+    the row merged from the replaced A node's (merge_rows, any k = 1 pick).
+    Delete drops a non-common function and terminal of A, insert adds one of each
+    of B, replace-F/T swaps a non-common A symbol for a B one of the same kind."""
+    col_a, col_b, common = align(a.sym, b.sym)
+    arity, cat = pset.arity_array(), pset.categorical_columns()
+    a_sym, b_sym, c_sym = a.sym.tolist(), b.sym.tolist(), child.sym.tolist()
+
+    def marked(col: np.ndarray, syms: list[int], functions: bool) -> list[int]:
+        return [k for k in range(len(col)) if col[k] >= 0 and not common[k]
+                and (arity[syms[col[k]]] > 0) == functions]
+
+    fa, ta = marked(col_a, a_sym, True), marked(col_a, a_sym, False)
+    fb, tb = marked(col_b, b_sym, True), marked(col_b, b_sym, False)
+    Op = tuple[tuple[int, ...], tuple[int, ...], bool]  # dropped columns, added ones, merge
+    delete: list[Op] = [((p, q), (), False) for p in fa for q in ta]
+    insert: list[Op] = [((), (p, q), False) for p in fb for q in tb]
+    replace: list[Op] = [((p,), (q,), True) for p, q in itertools.chain(
+        itertools.product(fa, fb), itertools.product(ta, tb))]  # replace-F, replace-T
+    ops = {len(a) - 2: delete, len(a) + 2: insert, len(a): replace}
+    for dropped, added, merge in ops.get(len(child), []):
+        origin: list[tuple[str, int]] = []  # per child node: ("a", A index) or ("b", column)
+        for k in range(len(col_a)):
+            if col_a[k] >= 0 and k not in dropped:
+                origin.append(("a", int(col_a[k])))
+            if k in added:
+                origin.append(("b", k))
+        if [a_sym[i] if side == "a" else b_sym[col_b[i]] for side, i in origin] != c_sym:
+            continue
+        rows_ok = True
+        for row, (side, i) in zip(child.par, origin, strict=True):
+            if side == "a":
+                allowed = [a.par[i]]
+            elif not merge:
+                allowed = [b.par[col_b[i]]]
+            else:
+                nd, ni = a.par[col_a[dropped[0]]], b.par[col_b[i]]
+                shared = int((cat & ~np.isnan(nd) & ~np.isnan(ni)).sum())
+                allowed = [merge_rows(nd, ni, cat, k) for k in range(max(1, shared))]
+            if not any(_same_row(row, ok) for ok in allowed):
+                rows_ok = False
+                break
+        if rows_ok:
+            return True
+    return False
+
+
 @settings(max_examples=50, deadline=None)
 @given(data=st.data(), seed=st.integers(0, 2**32 - 1))
 def test_offspring_nodes_come_from_the_parents(data: st.DataObject, seed: int) -> None:
+    """Each step's child is A with one operation at aligned columns: every node is A's
+    node of its column (symbol and parameters) or B's node of its column (inserted, or
+    replacing an A node with merged parameters). Checked along up to 3 G1 steps, so
+    later steps start from trees holding inserted and merged nodes."""
     pset = osl_primitives(team=True, infotaxis=True)
-    a, b = data.draw(trees(pset)), data.draw(trees(pset))
-    res = gsyngp_crossover(pset, a, b, np.random.default_rng(seed), "gh")
-    b_syms = set(b.sym.tolist())
-    a_rows = {(int(s), tuple(np.nan_to_num(r, nan=-1e9))) for s, r in zip(a.sym, a.par,
-                                                                          strict=True)}
-    for s, r in zip(res.child.sym, res.child.par, strict=True):
-        assert (int(s), tuple(np.nan_to_num(r, nan=-1e9))) in a_rows or int(s) in b_syms
+    a, b = data.draw(trees(pset, max_depth=5)), data.draw(trees(pset, max_depth=5))
+    rng = np.random.default_rng(seed)
+    current = a
+    for _ in range(min(3, gsyngp_distance(pset, a, b))):
+        res = gsyngp_crossover(pset, current, b, rng, "g1")
+        if res.steps == 0:  # no valid candidate: A comes back unchanged
+            assert res.child == current
+            break
+        assert res.steps == 1
+        assert _is_one_step_child(pset, current, b, res.child)
+        assert gsyngp_distance(pset, res.child, b) < res.distance
+        current = res.child
+
+
+def test_a_child_with_a_misplaced_parent_node_is_not_a_one_step_child() -> None:
+    """The checker rejects what `symbol somewhere in B` let through: B's terminal at
+    another column, a B node with A's parameters, and A's node with a changed value."""
+    pset = osl_primitives()
+    a = genome_from_nodes(pset, [Node("SO", {}), Node("moveUpwind", {"d": 1.0}),
+                                 Node("wanderCrosswind", {})])
+    b = genome_from_nodes(pset, [Node("SO", {}), Node("moveUpwind", {"d": 0.5}),
+                                 Node("wanderDownwind", {})])
+    ok = genome_from_nodes(pset, [Node("SO", {}), Node("moveUpwind", {"d": 1.0}),
+                                  Node("wanderDownwind", {})])  # replace-T, the only step
+    res = gsyngp_crossover(pset, a, b, np.random.default_rng(0), "g1")
+    assert res.steps == 1 and res.child == ok and _is_one_step_child(pset, a, b, ok)
+    swapped = genome_from_nodes(pset, [Node("SO", {}), Node("wanderDownwind", {}),
+                                       Node("moveUpwind", {"d": 1.0})])
+    assert not _is_one_step_child(pset, a, b, swapped)  # both symbols are in B
+    wrong_value = genome_from_nodes(pset, [Node("SO", {}), Node("moveUpwind", {"d": 0.25}),
+                                           Node("wanderDownwind", {})])
+    assert not _is_one_step_child(pset, a, b, wrong_value)

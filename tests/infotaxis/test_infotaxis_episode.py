@@ -5,17 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from common.config import load_environment
+from common.config import load_environment, load_experiment
+from common.controllers import load_named_controller
 from common.controllers._compile import (
     ControllerCompileError,
     compile_controller,
     infotaxis_controller,
 )
 from common.controllers._episode import run_episode
+from common.controllers._evaluation import VALIDATION_TAG
 from common.controllers._text import parse_controller
+from common.evolution._runs import plume_model_of, scenario_of
 from common.gp import osl_primitives
 from common.infotaxis import PlumeModel
-from common.sim import generate_instance, start_poses
+from common.infotaxis._robot import W_COUNT, W_SUM_U, W_SUM_V
+from common.sim import cached_instance, episode_start, generate_instance, start_poses
 
 EI_STABLE_CORNER = PlumeModel(0.283, 91.15, 3.83)  # thesis Table 4.15
 GPI = osl_primitives(infotaxis=True)
@@ -100,3 +104,32 @@ def test_same_seed_same_infotaxis_episode(stable: tuple) -> None:
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
     assert a.infotaxis is not None and b.infotaxis is not None
     np.testing.assert_array_equal(a.infotaxis.post, b.infotaxis.post)
+
+
+def test_alg_4_7_runs_on_instance_26_of_gpi_intermittent_corner() -> None:
+    """Regression: validating thesis Algorithm 4.7 with gpi_intermittent_corner's model
+    raised ZeroDivisionError on instance 26 (the 27th validation episode).
+
+    The division was −d/λ in the model's detection rate: λ = 0 because the robot's
+    mean wind was +inf, because that instance's wind had run away to ±inf (fixed in
+    the simulator's edges, tests/sim/test_physics.py). This runs the episode exactly
+    as `validate` does (instance 26, poses and seed from (VALIDATION_TAG, 26)).
+    """
+    exp = load_experiment("gpi_intermittent_corner")
+    pset, genome = load_named_controller("alg_4_7")
+    ctl = compile_controller(pset, genome, plume_model_of(exp))
+    scenario = scenario_of(exp)
+    env = scenario.environment
+    instance = cached_instance(env, 26)
+    poses, seed = episode_start(env, scenario.start, 26, scenario.robots,
+                                (VALIDATION_TAG, 26), instance.world)
+    res = run_episode(ctl, instance, poses, seed, stop_on_first=True, record=True)
+    assert res.trajectory is not None and res.infotaxis is not None
+    assert np.isfinite(res.trajectory).all()
+    assert np.isfinite(res.final_distance_m).all() and 0.0 <= res.final_distance_m[0] < 57.0
+    wind = res.infotaxis.wind[0]
+    assert wind[W_COUNT] == res.steps_run + 1
+    mean_speed = np.hypot(wind[W_SUM_U], wind[W_SUM_V]) / wind[W_COUNT]
+    assert 0.1 < mean_speed < 3.0  # m/s, the robot's wind estimate (inflow 1 m/s)
+    post = res.infotaxis.post[0]
+    assert np.isfinite(post).all() and post.sum() == pytest.approx(1.0, abs=1e-6)

@@ -12,9 +12,13 @@ import numpy as np
 
 
 def wind_substep(u: np.ndarray, v: np.ndarray, spacing: float, kx: float, h: float,
-                 inflow: tuple[float, float],
-                 inflow_boundary: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Forward Euler of ∂w/∂t = −u ∂w/∂x − v ∂w/∂y + (Kx/2)∇²w on interior vertices."""
+                 inflow: tuple[float, float], inflow_boundary: bool,
+                 outflow_edges: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Forward Euler of ∂w/∂t = −u ∂w/∂x − v ∂w/∂y + (Kx/2)∇²w on interior vertices.
+
+    Edges copy their inner neighbours; `inflow_boundary` holds the upwind column
+    at `inflow`; `outflow_edges` holds at 0 a normal component entering through
+    the other edges (BOUNDARY_OUTFLOW)."""
 
     def ddx(f: np.ndarray) -> np.ndarray:
         return (f[1:-1, 2:] - f[1:-1, :-2]) / (2 * spacing)
@@ -35,6 +39,11 @@ def wind_substep(u: np.ndarray, v: np.ndarray, spacing: float, kx: float, h: flo
         f[-1, :] = f[-2, :]
         f[:, -1] = f[:, -2]
         f[:, 0] = f[:, 1]
+    if outflow_edges:  # a normal component entering the arena is held at 0
+        new_u[:, -1] = np.where(new_u[:, -2] >= 0, new_u[:, -2], 0.0)
+        new_v[0, :] = np.where(new_v[1, :] <= 0, new_v[1, :], 0.0)
+        new_v[-1, :] = np.where(new_v[-2, :] >= 0, new_v[-2, :], 0.0)
+        new_v[0, -1], new_v[-1, -1] = new_v[0, -2], new_v[-1, -2]  # corners: v tangential
     if inflow_boundary:
         new_u[:, 0], new_v[:, 0] = inflow
     return new_u, new_v

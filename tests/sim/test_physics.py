@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from common.sim import (
+    BOUNDARY_INFLOW,
+    BOUNDARY_OUTFLOW,
     PUFF_NORM,
     concentration_at,
     generate_instance,
@@ -19,6 +21,8 @@ from common.sim import (
     stable_substeps,
     wind_substep,
 )
+from common.sim._generate import _require_finite_wind
+from common.sim._wind import needs_outflow_edges, outflow_only
 from tests.conftest import environment
 
 CALM = {"wind.turbulence_std_mps": 0.0, "filaments.random_motion_frac": 0.0}
@@ -145,3 +149,96 @@ def test_other_plumes_are_intermittent_downwind(name: str) -> None:
     downwind = maps.detection_frequency[:, 25:]
     assert 0.0 < downwind.max() < 1.0
     assert maps.detection_frequency[:, :5].max() < downwind.max()
+
+
+def test_intermittent_wind_stays_finite_and_bounded_on_the_validation_pool() -> None:
+    """Instances 0..29 (every intermittent scenario's "30 instances") keep a sane wind.
+
+    With zero-gradient edges that let the flow in, a reversed flow next to an
+    edge obeyed u_t ≈ −u²/(2Δg) and ran away: instance 26 reached 4 m/s at
+    frame 157 and ±inf at frame 174 (its Infotaxis robots then divided by a
+    zero correlation length), instance 16 went NaN. The explicit scheme's
+    sub-steps are sized for speeds up to 3× the inflow (stable_substeps).
+    """
+    config = environment("intermittent")
+    limit = 3.0 * config.wind.speed_mps
+    worst = {}
+    for seed in range(30):
+        tape = generate_instance(config, seed).tape
+        speed = np.hypot(tape.wind_u.astype(np.float64), tape.wind_v.astype(np.float64))
+        worst[seed] = float(speed.max()) if np.isfinite(speed).all() else math.inf
+    bad = {s: w for s, w in worst.items() if not w < limit}
+    assert not bad, f"wind speed >= {limit} m/s (or not finite) on instances {bad}"
+    assert max(worst.values()) > 1.5  # it does gust above the 1 m/s inflow
+
+
+def test_zero_gradient_edges_let_the_flow_out_not_in() -> None:
+    """BOUNDARY_OUTFLOW: the downwind, top and bottom edges copy their inner neighbour's
+    tangential component, and its normal component only while it leaves the arena
+    (zero, not reversed, when it would enter; zero itself stays zero)."""
+    u = np.array([[1.0, 1.0, 1.0, 1.0],
+                  [1.0, 0.9, 0.0, 0.4],
+                  [1.0, 1.1, -0.5, -0.3],
+                  [1.0, 1.0, 1.0, 1.0]])
+    v = np.array([[0.0, 0.0, 0.0, 0.0],
+                  [0.0, 0.3, -0.2, 0.1],
+                  [0.0, -0.4, 0.0, 0.2],
+                  [0.0, 0.0, 0.0, 0.0]])
+    out_u, out_v = np.empty_like(u), np.empty_like(v)
+    wind_substep(u, v, out_u, out_v, 10.0, 0.0, 0.0, 1.0, 0.0, BOUNDARY_OUTFLOW)  # h = 0
+    # downwind column (x = max): normal component u, outward = +x
+    np.testing.assert_array_equal(out_u[1:3, 3], [0.0, 0.0])  # 0.0 stays 0; −0.5 enters: 0
+    np.testing.assert_array_equal(out_v[1:3, 3], v[1:3, 2])  # tangential: copied
+    # bottom row (y = 0), outward = −y; top row (y = max), outward = +y
+    np.testing.assert_array_equal(out_v[0, 1:3], [0.0, -0.2])  # 0.3 would enter: 0
+    np.testing.assert_array_equal(out_v[3, 1:3], [0.0, 0.0])  # −0.4 would enter; 0.0 stays
+    np.testing.assert_array_equal(out_u[0, 1:3], u[1, 1:3])
+    np.testing.assert_array_equal(out_u[3, 1:3], u[2, 1:3])
+    np.testing.assert_array_equal(out_u[:, 0], 1.0)  # upwind column held at the inflow
+    np.testing.assert_array_equal(out_v[:, 0], 0.0)
+    wind_substep(u, v, out_u, out_v, 10.0, 0.0, 0.0, 1.0, 0.0, BOUNDARY_INFLOW)
+    np.testing.assert_array_equal(out_u[1:3, 3], [0.0, -0.5])  # BOUNDARY_INFLOW copies
+    np.testing.assert_array_equal(out_v[[0, 3], 1:3], [[0.3, -0.2], [-0.4, 0.0]])
+
+
+@pytest.mark.parametrize(("name", "outflow"), [("stable", False), ("wind_tunnel", False),
+                                               ("meandering", True), ("intermittent", True)])
+def test_outflow_edges_where_a_reversed_flow_could_run_away(name: str, outflow: bool) -> None:
+    """3× the inflow vs 2κ/Δg: stable 1.5 vs 2.86 m/s, wind tunnel 0.9 vs 16,
+    meandering 4.5 vs 0.8, intermittent 3 vs 0.8; the bundled environments set
+    wind.boundary: outflow exactly where the criterion asks for it."""
+    w = environment(name).wind
+    assert needs_outflow_edges(w.grid_spacing_m, w.diffusivity_m2ps, w.speed_mps) is outflow
+    assert (w.boundary == "outflow") is outflow
+    assert needs_outflow_edges(10.0, 8.0, 0.26) is False  # 0.78 m/s < 0.8
+    assert needs_outflow_edges(10.0, 8.0, 0.27) is True
+
+
+def test_outflow_only_keeps_leaving_flow_and_zeroes_entering_flow() -> None:
+    for outward in (1.0, -1.0):
+        assert outflow_only(0.0, outward) == 0.0
+        assert outflow_only(0.7 * outward, outward) == 0.7 * outward  # leaves: copied
+        assert outflow_only(1e-300 * outward, outward) == 1e-300 * outward
+        assert outflow_only(-1e-300 * outward, outward) == 0.0  # enters, however little
+        assert outflow_only(-2.5 * outward, outward) == 0.0
+
+
+def test_a_diverged_wind_fails_at_generation_naming_the_frame() -> None:
+    env = environment("stable")
+    wind = np.ones((10, 3, 3), dtype=np.float32)
+    _require_finite_wind(wind, wind, env, 1)  # finite: no error
+    bad = wind.copy()
+    bad[7:, 2, 1] = np.inf
+    bad[8:, 0, 0] = np.nan
+    with pytest.raises(ValueError, match=r"'stable', instance 3: .* from frame 7 of 10\)$"):
+        _require_finite_wind(wind, bad, env, 3)
+
+
+def test_intermittent_with_copying_edges_diverges_and_the_error_says_what_to_set() -> None:
+    """Instance 26 of intermittent, whose wind ran to ±inf before the outflow edges."""
+    env = environment("intermittent")
+    copying = env.model_copy(update={"wind": env.wind.model_copy(update={"boundary": "inflow"})})
+    with pytest.raises(ValueError, match=r"instance 26: the wind model diverged .*"
+                                         r"set wind\.boundary: outflow"):
+        generate_instance(copying, 26)
+    assert np.isfinite(generate_instance(env, 26).tape.wind_u).all()

@@ -10,6 +10,7 @@ import pytest
 from common.sim import (
     BOUNDARY_INFLOW,
     BOUNDARY_NEUMANN,
+    BOUNDARY_OUTFLOW,
     advance_filaments,
     concentration_at,
     generate_instance,
@@ -20,18 +21,23 @@ from tests.conftest import environment
 from tests.sim import reference
 
 
-@pytest.mark.parametrize("boundary", [BOUNDARY_INFLOW, BOUNDARY_NEUMANN])
+@pytest.mark.parametrize("boundary", [BOUNDARY_INFLOW, BOUNDARY_NEUMANN, BOUNDARY_OUTFLOW])
 def test_wind_substep_equals_reference(boundary: int) -> None:
     rng = np.random.default_rng(7)
-    u = 1.0 + 0.3 * rng.standard_normal((6, 7))
+    u = 1.0 + 0.6 * rng.standard_normal((6, 7))  # some reversed flow next to the edges
     v = 0.3 * rng.standard_normal((6, 7))
     out_u, out_v = np.empty_like(u), np.empty_like(v)
-    wind_substep(u, v, out_u, out_v, 2.0, 8.0, 0.1, 1.0, 0.0, boundary)
-    ref_u, ref_v = reference.wind_substep(u, v, 2.0, 8.0, 0.1, (1.0, 0.0),
-                                          boundary == BOUNDARY_INFLOW)
+    wind_substep(u, v, out_u, out_v, 2.0, 8.0, 0.1, 1.0, 0.2, boundary)
+    ref_u, ref_v = reference.wind_substep(u, v, 2.0, 8.0, 0.1, (1.0, 0.2),
+                                          boundary != BOUNDARY_NEUMANN,
+                                          boundary == BOUNDARY_OUTFLOW)
     np.testing.assert_allclose(out_u, ref_u, rtol=0, atol=1e-13)
     np.testing.assert_allclose(out_v, ref_v, rtol=0, atol=1e-13)
     assert not np.allclose(out_u, u)  # the step did change the field
+    if boundary == BOUNDARY_OUTFLOW:  # some flow would enter: the edges differ from copies
+        copy_u, copy_v = reference.wind_substep(u, v, 2.0, 8.0, 0.1, (1.0, 0.2), True)
+        assert (out_u[:, -1] != copy_u[:, -1]).sum() >= 1
+        assert (out_v[[0, -1], :] != copy_v[[0, -1], :]).sum() >= 2
 
 
 def test_interpolation_equals_reference_and_hits_vertices() -> None:
