@@ -57,9 +57,9 @@ def _check_job_rows(db: Path, run_id: str) -> None:
     finally:
         store.close()
     assert {j.state for j in jobs} == {"done"}
-    for generation in range(SLOW["generations"]):
+    for generation, (rows, _) in individuals_per_generation(db).items():
         indices = sorted(i for j in jobs if j.generation == generation for i in j.indices)
-        assert indices == list(range(SLOW["population"])), generation
+        assert indices == list(range(rows)), generation
 
 
 def test_worker_killed_mid_generation(tmp_path: Path) -> None:

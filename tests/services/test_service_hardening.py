@@ -113,17 +113,19 @@ def test_pollers_without_a_liveliness_token_get_no_job(up: Up, reference: list[f
                 return
             time.sleep(0.2)
 
+    held_with_work = 0  # samples: the 4 polls held while jobs wait to be taken
     with Attacker(up.endpoint, token=False) as ghost:
         ids = [f"ghost-{k}" for k in range(4)]
         threads = [threading.Thread(target=ghost_poll, args=(ghost, w)) for w in ids]
         for t in threads:
             t.start()
-        for t in threads:
-            t.join(60)
+        while any(t.is_alive() for t in threads):
+            seen = up.workers()
+            held_with_work += seen["held_polls"] >= len(ids) and seen["jobs_pending"] > 0
+            time.sleep(0.1)
         seen = up.workers()
-        pending = seen["jobs_pending"] + seen["jobs_in_flight"]
     assert got == {w: [b""] for w in ids}, got  # every poll held, then answered empty
-    assert pending > 0  # there was work to take
+    assert held_with_work > 0
     assert seen["live_processes"] == 1
     assert not [w for w in seen["workers"] if w["worker_id"].startswith("ghost")]
     assert up.wait(run_id)["status"] == "finished"
