@@ -33,7 +33,7 @@ $(CHROMIUM):
 test: $(STAMP) $(CHROMIUM)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
-	$(VENV)/bin/pytest
+	$(VENV)/bin/pytest -n 2 --dist loadfile
 
 # make screenshots   run the browser tests, which take the dashboard's pictures in
 #                    build/screenshots/ (git-ignored), and copy them into docs/screenshots/

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,7 +12,10 @@ PLUMEFORGE = [sys.executable, "-m", "common.cli"]
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*PLUMEFORGE, *args], capture_output=True, text=True, timeout=900)
+    # wide enough that rich's error box never wraps a long temporary path mid-name
+    env = {**os.environ, "COLUMNS": "400"}
+    return subprocess.run([*PLUMEFORGE, *args], capture_output=True, text=True, timeout=900,
+                          env=env)
 
 
 def last_json(proc: subprocess.CompletedProcess[str]) -> dict:

@@ -103,8 +103,9 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
             f"reports {reported}")
         return int(drawn), [int(g) for g in live], reported
 
-    loaded, _, _ = view_then_api()
+    loaded, early, _ = view_then_api()
     assert loaded >= 1
+    fetched = loaded - len(early)  # drawn from the page's first fetch (events may be in)
     # three generations committed after the page loaded: each is drawn once the API
     # reports it, never before (the bounds only keep a broken page from hanging the test)
     for count in range(loaded + 1, loaded + 4):
@@ -119,7 +120,7 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
 
     # they came by the event stream, and only those committed after the load did
     live = wait_for(three_from_events, 120, "three generations drawn from events")
-    assert min(live) >= loaded, (live, loaded)
+    assert min(live) >= fetched, (live, fetched)
     assert page.evaluate("window.sameDocument") is True  # no reload happened
     # pause from the view: the run stops after its generation, the view says so
     watched.set_token()
