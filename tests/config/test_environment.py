@@ -40,7 +40,8 @@ def _stable_dict() -> dict:
          ["sensor.filter_alpha", "1.5", "less than or equal to 1"]),
         (("filaments", "growth_rate_m2ps"), "fast", ["filaments.growth_rate_m2ps", "'fast'"]),
         (("dt_s",), 0.0, ["dt_s", "0.0", "greater than 0"]),
-        (("wind", "boundary"), "open", ["wind.boundary", "'open'", "'inflow', 'outflow' or 'neumann'"]),
+        (("wind", "boundary"), "open",
+         ["wind.boundary", "'open'", "'inflow', 'outflow' or 'neumann'"]),
     ],
 )
 def test_bad_values_name_field_value_and_range(path: tuple, value: object, expect: list) -> None:
