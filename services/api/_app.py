@@ -15,6 +15,8 @@ from services.api._auth import install_security
 from services.api._catalog import Catalog
 from services.api._errors import install_error_handlers
 from services.api._events import EventHub
+from services.api._limits import BodyLimit
+from services.api._openapi import operation_id
 from services.api._routes_misc import router as misc_router
 from services.api._routes_runs import router as runs_router
 from services.api._service import RunService
@@ -29,7 +31,7 @@ DASHBOARD_DIR = Path(__file__).parent / "dashboard"  # the static dashboard, ser
 
 def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     """The REST API over `coordinator` (which lives in this process and owns the store)."""
-    runs = RunService(coordinator)
+    runs = RunService(coordinator, settings.max_run_evaluations)
     validations = ValidationService(runs, settings.validation_threads)
     hub = EventHub(coordinator)
 
@@ -44,7 +46,8 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
 
     app = FastAPI(title="plumeforge", version="1",
                   description="Runs, results, workers and events of a plumeforge coordinator.",
-                  lifespan=lifespan)
+                  lifespan=lifespan, generate_unique_id_function=operation_id,
+                  redirect_slashes=False)
     app.state.settings = settings
     app.state.coordinator = coordinator
     app.state.runs = runs
@@ -56,8 +59,10 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     install_security(app, settings)
     # large JSON (maps, filament tracks, trajectories) shrinks ~5×; the SSE stream is exempt
     app.add_middleware(GZipMiddleware, minimum_size=4096)
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)  # outermost: first
     app.include_router(runs_router)
     app.include_router(misc_router)
-    # last: every path the API routes do not take is a dashboard file
-    app.mount("/", StaticFiles(directory=DASHBOARD_DIR, html=True), name="dashboard")
+    # every path no API route takes is a dashboard file; an API path asked with another
+    # method is the route's 405 (a catch-all mount would take it as a file instead)
+    app.router.default = StaticFiles(directory=DASHBOARD_DIR, html=True)
     return app

@@ -1,9 +1,11 @@
 """Errors as JSON bodies a person can act on: 404 unknown ids, 409 wrong state, 422 bad input.
 
-FastAPI's own 422 lists ``{loc, msg, type, input}`` per problem; config errors
-(pydantic ValidationError of an ExperimentConfig, ConfigError, a controller
-that does not parse) are given the same shape, so a client reads one format.
-Anything else is a bug: logged with its traceback, answered 500 without one.
+Every error body has FastAPI's shape, a list of ``{loc, msg, type, input}`` problems:
+FastAPI's own 422s, the service's errors (an ApiError), Starlette's HTTP errors (unknown
+path, 405, 413 from the body limit) and config errors. ``input`` echoes what was sent,
+so it is encoded to be JSON whatever it is: NaN and ±Infinity (which Python's JSON
+reader accepts) come out as the strings "NaN", "Infinity", "-Infinity", bytes as their
+repr. Anything else is a bug: logged with its traceback, answered 500 without one.
 """
 
 from __future__ import annotations
@@ -13,12 +15,32 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from pydantic import ValidationError
+from pydantic_core import to_json
+from starlette.exceptions import HTTPException
+from starlette.routing import compile_path
 
-__all__ = ["ApiError", "ConflictError", "InvalidError", "NotFoundError", "install_error_handlers"]
+__all__ = ["CLOSE", "ApiError", "ConflictError", "ErrorResponse", "InvalidError", "NotFoundError",
+           "install_error_handlers", "problem"]
 
 log = logging.getLogger("plumeforge.api")
+
+
+def problem(loc: list[str | int], msg: str, kind: str, value: Any = None) -> dict[str, Any]:
+    return {"loc": loc, "msg": msg, "type": kind, "input": value}
+
+
+class ErrorResponse(JSONResponse):
+    """``{"detail": [problems]}``, JSON even when a problem's input is not."""
+
+    def __init__(self, problems: list[dict[str, Any]], status_code: int,
+                 headers: dict[str, str] | None = None) -> None:
+        super().__init__({"detail": problems}, status_code=status_code, headers=headers)
+
+    def render(self, content: Any) -> bytes:
+        return to_json(jsonable_encoder(content, custom_encoder={bytes: repr}),
+                       inf_nan_mode="strings")
 
 
 class ApiError(Exception):
@@ -29,7 +51,7 @@ class ApiError(Exception):
     def __init__(self, msg: str, loc: list[str | int] | None = None, value: Any = None,
                  kind: str = "value_error") -> None:
         super().__init__(msg)
-        self.errors = [{"loc": loc or [], "msg": msg, "type": kind, "input": value}]
+        self.errors = [problem(loc or [], msg, kind, value)]
 
 
 class NotFoundError(ApiError):
@@ -43,29 +65,67 @@ class ConflictError(ApiError):
 class InvalidError(ApiError):
     status = 422
 
-    @classmethod
-    def of_validation(cls, err: ValidationError, prefix: list[str | int]) -> InvalidError:
-        out = cls("invalid input")
-        out.errors = [{"loc": [*prefix, *e["loc"]], "msg": e["msg"], "type": e["type"],
-                       "input": e.get("input")} for e in err.errors()]
-        return out
+
+CLOSE = {"Connection": "close"}  # with a 413: the rest of the body is not read either
 
 
-def _body(errors: list[dict[str, Any]]) -> dict[str, Any]:
-    return {"detail": jsonable_encoder(errors, custom_encoder={bytes: repr})}
+def too_large(limit: int) -> dict[str, Any]:
+    return problem(["body"], f"the request body is over the limit of {limit} bytes (setting "
+                   "max_body_bytes, env PLUMEFORGE_MAX_BODY_BYTES)", "too_large")
 
 
-async def _api_error(request: Request, exc: Exception) -> JSONResponse:
+HTTP_METHODS = frozenset({"get", "put", "post", "delete", "options", "head", "patch", "trace"})
+
+
+def allowed_methods(request: Request) -> list[str]:
+    """The methods /openapi.json lists for this request's path (every route sharing it)."""
+    paths: dict[str, dict[str, Any]] = request.app.openapi()["paths"]
+    return sorted({method.upper() for template, item in paths.items()
+                   if compile_path(template)[0].match(request.url.path)
+                   for method in item if method in HTTP_METHODS})
+
+
+def _http_problem(request: Request, exc: HTTPException) -> tuple[dict[str, Any], dict[str, str]]:
+    """Starlette's HTTP errors as problems; a 405's Allow lists every route of the path."""
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405:
+        headers["Allow"] = ", ".join(allowed_methods(request)) or headers.get("Allow", "")
+        return problem(["method"], f"{request.method} is not allowed on {request.url.path}; "
+                       f"allowed: {headers['Allow']}", "method_not_allowed",
+                       request.method), headers
+    if exc.status_code == 404:
+        return problem(["path"], "no such path (the API is under /api, see /docs)",
+                       "not_found", request.url.path), headers
+    if exc.status_code == 413:
+        limit = request.app.state.settings.max_body_bytes
+        return too_large(limit), {**headers, **CLOSE}
+    loc: list[str | int] = ["body"] if exc.status_code == 400 else []
+    return problem(loc, str(exc.detail), f"http_{exc.status_code}"), headers
+
+
+async def _api_error(request: Request, exc: Exception) -> ErrorResponse:
     assert isinstance(exc, ApiError)
-    return JSONResponse(_body(exc.errors), status_code=exc.status)
+    return ErrorResponse(exc.errors, exc.status)
 
 
-async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+async def _invalid_request(request: Request, exc: Exception) -> ErrorResponse:
+    assert isinstance(exc, RequestValidationError)
+    return ErrorResponse(list(exc.errors()), 422)
+
+
+async def _http_error(request: Request, exc: Exception) -> ErrorResponse:
+    assert isinstance(exc, HTTPException)
+    body, headers = _http_problem(request, exc)
+    return ErrorResponse([body], exc.status_code, headers)
+
+
+async def _unexpected(request: Request, exc: Exception) -> ErrorResponse:
     log.exception("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
-    return JSONResponse({"detail": [{"loc": [], "msg": "internal error (logged)",
-                                     "type": "internal", "input": None}]}, status_code=500)
+    return ErrorResponse([problem([], "internal error (logged)", "internal")], 500)
 
 
 def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ApiError, _api_error)
+    app.add_exception_handler(RequestValidationError, _invalid_request)
+    app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(Exception, _unexpected)

@@ -12,6 +12,8 @@ from fastapi.responses import StreamingResponse
 
 from services.api._catalog import Catalog
 from services.api._events import EventHub
+from services.api._openapi import errors, links
+from services.api._params import Name, RunIdFilter
 
 __all__ = ["router"]
 
@@ -39,45 +41,50 @@ def api_version() -> dict[str, str]:
     return {"plumeforge": v, "api": "1"}
 
 
-@router.get("/workers", tags=["workers"])
+@router.get("/workers", tags=["workers"], responses=errors(422))
 def workers(request: Request, live: bool = False) -> dict[str, Any]:
     """Workers live and past: processes, evaluations, throughput, jobs in flight."""
     return _catalog(request).workers(live)
 
 
-@router.get("/experiments", tags=["experiments"])
+@router.get("/experiments", tags=["experiments"], responses=links(
+    200, "the templates", experiment={"parameters": {"name": "$response.body#/0/name"}}))
 def experiments(request: Request) -> list[dict[str, Any]]:
     """The bundled experiment templates (configs/experiments): a run starts from one."""
     return _catalog(request).experiments()
 
 
-@router.get("/experiments/{name}", tags=["experiments"])
-def experiment(request: Request, name: str) -> dict[str, Any]:
+@router.get("/experiments/{name}", tags=["experiments"], responses={
+    **errors(404, 422),
+    **links(200, "the template", create_run={"requestBody": "$response.body"})})
+def experiment(request: Request, name: Name) -> dict[str, Any]:
     """One template as the JSON that POST /api/runs takes."""
     exp = _catalog(request).experiment(name)
     return dict(exp.model_dump(mode="json", exclude_none=True))
 
 
-@router.get("/environments", tags=["environments"])
+@router.get("/environments", tags=["environments"], responses=links(
+    200, "the names", environment={"parameters": {"name": "$response.body#/0"}}))
 def environments(request: Request) -> list[str]:
     return _catalog(request).environment_names()
 
 
-@router.get("/environments/{name}", tags=["environments"])
-def environment(request: Request, name: str) -> dict[str, Any]:
+@router.get("/environments/{name}", tags=["environments"], responses=errors(404, 422))
+def environment(request: Request, name: Name) -> dict[str, Any]:
     return _catalog(request).environment(name).model_dump(mode="json")
 
 
-@router.get("/environments/{name}/map", tags=["environments"])
-def plume_map(request: Request, name: str,
+@router.get("/environments/{name}/map", tags=["environments"], responses=errors(404, 422))
+def plume_map(request: Request, name: Name,
               seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
               cell_m: Annotated[float, Query(ge=0.1, le=10.0)] = 0.5) -> dict[str, Any]:
     """Time-averaged concentration and detection-frequency maps of instance `seed`."""
     return _catalog(request).plume_map(name, seed, cell_m)
 
 
-@router.get("/environments/{name}/filaments", tags=["environments"])
-def filaments(request: Request, name: str,
+@router.get("/environments/{name}/filaments", tags=["environments"],
+            responses=errors(404, 422))
+def filaments(request: Request, name: Name,
               seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
               stride: Annotated[int, Query(ge=1, le=100, description="every stride-th frame")]
               = 1) -> dict[str, Any]:
@@ -86,14 +93,15 @@ def filaments(request: Request, name: str,
 
 
 @router.get("/environments/{name}/plume.png", tags=["environments"],
-            responses={200: {"content": {"image/png": {}}}})
-def plume_png(request: Request, name: str,
+            responses={**errors(404, 422), 200: {"content": {"image/png": {}}}})
+def plume_png(request: Request, name: Name,
               seed: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0) -> Response:
     return Response(_catalog(request).plume_png(name, seed), media_type="image/png")
 
 
-@router.get("/events", tags=["events"], responses={200: {"content": {"text/event-stream": {}}}})
-async def events(request: Request, run_id: str | None = None) -> StreamingResponse:
+@router.get("/events", tags=["events"], responses={
+    **errors(422), 200: {"content": {"text/event-stream": {}}}})
+async def events(request: Request, run_id: RunIdFilter = None) -> StreamingResponse:
     """Server-Sent Events: run_status, generation, worker_joined, worker_left."""
     hub: EventHub = request.app.state.events
     return StreamingResponse(hub.stream(run_id), media_type="text/event-stream",

@@ -1,17 +1,72 @@
-"""Request and response bodies of the API (pydantic), and record → JSON conversions."""
+"""Request and response bodies of the API (pydantic), and record → JSON conversions.
+
+Request bodies bound every string (max_length) and integer they take, so nothing a
+client sends is unbounded: ExperimentIn is the experiment config with its free-text
+fields bounded, ValidationRequest the body of a validation.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from common.config import ExperimentConfig, InfotaxisSettings, read_infotaxis_params
 from services.store import GenerationRecord, RunRecord, TrajectoryRecord
 
-__all__ = ["RunOut", "RunPage", "ValidationRequest", "clean", "finite", "generation_out", "run_out",
-           "trajectory_out"]
+__all__ = ["MAX_INDEX", "ErrorBody", "ExperimentIn", "Problem", "RunOut", "RunPage",
+           "ValidationRequest", "clean", "finite", "generation_out", "run_out", "trajectory_out"]
+
+MAX_INDEX = 2**31 - 1  # generations, indices, offsets: beyond any run, inside every store
+Label = Annotated[str, Field(min_length=1, max_length=64)]
+
+
+PARAMS_FILE_CHARS = 1024
+
+
+class InfotaxisIn(InfotaxisSettings):
+    params_file: Annotated[str, Field(max_length=PARAMS_FILE_CHARS)] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _read_file(cls, data: Any) -> Any:
+        """The parent's read of params_file (before the fields' checks), replaced: nothing is
+        read for a name over the bound (its max_length answers), and a path the OS refuses
+        (a name too long, a directory) is a bad value, not an error of the server."""
+        if not (isinstance(data, dict) and data.get("params_file") and data.get("df") is None):
+            return data
+        name = data["params_file"]
+        if isinstance(name, str) and len(name) > PARAMS_FILE_CHARS:
+            return data
+        try:
+            found = read_infotaxis_params(str(name))
+            return {**data, "df": found["df"], "r": found["r"], "tau": found["tau"]}
+        except (OSError, KeyError) as err:
+            raise ValueError(f"params_file {name!r} cannot be read: {err}") from None
+
+
+class ExperimentIn(ExperimentConfig):
+    """An experiment config (configs/experiments/*.yaml as JSON) as POST /api/runs takes it."""
+
+    description: Annotated[str, Field(max_length=2000)] = ""
+    environment: Label = "stable"
+    start: Label = "corner"
+    infotaxis: InfotaxisIn = InfotaxisIn()
+
+
+class Problem(BaseModel):
+    loc: list[str | int] = Field(description="where: body/query/path/header, then the field")
+    msg: str = Field(description="what is wrong and what is allowed")
+    type: str
+    input: Any = Field(None, description="the value sent (NaN/±Infinity as strings)")
+
+
+class ErrorBody(BaseModel):
+    """Every 4xx body."""
+
+    detail: list[Problem]
 
 
 class RunOut(BaseModel):
@@ -45,7 +100,8 @@ class ValidationRequest(BaseModel):
                                    description="hand-edited controller text (the run's "
                                    "primitive set; for EI/IDB runs the line Infotaxis(Df = …, "
                                    "R = …, tau = …)); default: the run's best individual")
-    generation: int | None = Field(None, ge=0, description="best of this generation")
+    generation: int | None = Field(None, ge=0, le=MAX_INDEX, description="best of this "
+                                   "generation")
 
 
 def finite(x: float | None) -> float | None:

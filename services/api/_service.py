@@ -1,9 +1,12 @@
 """The service layer between the routers and the coordinator (and the store it owns).
 
 Routers call these methods and turn what they return into JSON; they never
-touch the store or build SQL. Every refusal is an :class:`ApiError` with the
-field, the value and what is allowed: unknown ids are NotFoundError (404), wrong
-states ConflictError (409), bad input InvalidError (422).
+touch the store or build SQL. Bodies come validated by their pydantic models
+(services.api._schemas); what a model cannot know is checked here: a run's
+budget (``max_run_evaluations``), that its environment and start exist and
+that its engine can be built. Every refusal is an :class:`ApiError` with the
+field, the value and what is allowed: unknown ids are NotFoundError (404),
+wrong states ConflictError (409), bad input InvalidError (422).
 
 Deleting a run removes it and its history from the store (``Store.delete_run``),
 allowed only once the run is over, so no run loop still writes to it.
@@ -15,7 +18,6 @@ import threading
 from typing import Any
 
 import numpy as np
-from pydantic import ValidationError
 
 from common.config import ExperimentConfig
 from common.evolution import RunEngine, genome_of_payload
@@ -38,22 +40,43 @@ FINISHED = ("finished", "cancelled", "failed")
 class RunService:
     """Runs, generations, individuals and trajectories over one coordinator."""
 
-    def __init__(self, coordinator: Coordinator) -> None:
+    def __init__(self, coordinator: Coordinator, max_run_evaluations: int = 10**8) -> None:
         self.coordinator = coordinator
         self.store = coordinator.store
+        self.max_run_evaluations = max_run_evaluations
         self._lock = threading.Lock()
         self._engines: dict[str, RunEngine] = {}
 
     # -- runs ----------------------------------------------------------------------
-    def create_run(self, experiment: dict[str, Any], name: str | None = None) -> RunRecord:
-        try:
-            exp = ExperimentConfig.model_validate(experiment)
-        except ValidationError as err:
-            raise InvalidError.of_validation(err, ["body"]) from None
-        except ValueError as err:  # ConfigError from a validator reading a file
-            raise InvalidError(str(err), ["body"], None) from None
+    def create_run(self, exp: ExperimentConfig, name: str | None = None) -> RunRecord:
+        """Start `exp` (validated by the route) if it fits the budget, the bundled configs
+        and the engine."""
+        self._check_budget(exp)
         self._check_scenario(exp)
-        return self.store.get_run(self.coordinator.submit(exp, name=name))
+        self._check_engine(exp)
+        plain = ExperimentConfig.model_validate(exp.model_dump())  # not the API's subclass
+        return self.store.get_run(self.coordinator.submit(plain, name=name))
+
+    def _check_budget(self, exp: ExperimentConfig) -> None:
+        sizes = {"population": exp.population, "generations": exp.generations,
+                 "evaluations": exp.evaluations}
+        total = exp.population * exp.generations * exp.evaluations
+        if total > self.max_run_evaluations:
+            raise InvalidError(
+                f"population × generations × evaluations = {' × '.join(map(str, sizes.values()))}"
+                f" = {total} evaluations, over the limit of {self.max_run_evaluations} (setting "
+                "max_run_evaluations, env PLUMEFORGE_MAX_RUN_EVALUATIONS)", ["body"], sizes,
+                kind="run_too_large")
+
+    @staticmethod
+    def _check_engine(exp: ExperimentConfig) -> None:
+        """What only the engine can tell: e.g. that the elite leaves room for offspring."""
+        try:
+            RunEngine(exp)
+        except ValueError as err:
+            elite = "elite" in str(err)
+            raise InvalidError(str(err), ["body", "elite_size"] if elite else ["body"],
+                               exp.elite_size if elite else None) from None
 
     @staticmethod
     def _check_scenario(exp: ExperimentConfig) -> None:

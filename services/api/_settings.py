@@ -9,7 +9,7 @@ __all__ = ["Settings"]
 
 
 class Settings(BaseSettings):
-    """Where the API listens and who may change things.
+    """Where the API listens, who may change things and how big a request may be.
 
     Built in ``main()`` (``plumeforge up``) or by a test and passed to
     :func:`services.api.create_app`, never read at import time.
@@ -24,3 +24,9 @@ class Settings(BaseSettings):
     cors_origins: list[str] = Field(default_factory=list,
                                     description="origins allowed by CORS (none by default)")
     validation_threads: int = Field(2, ge=1, le=64, description="concurrent validations")
+    max_body_bytes: int = Field(1 << 20, ge=1, description="largest request body (bytes); "
+                                "larger ones get 413 before they are read")
+    # 10^8: ~670× the largest bundled experiment (500 × 100 × 3 = 1.5·10^5), ~18 h of this
+    # 2-core machine's ~1,500 evaluations/s, about half an hour on 64 such cores
+    max_run_evaluations: int = Field(10**8, ge=1, description="largest population × "
+                                     "generations × evaluations a run may ask for")

@@ -52,3 +52,14 @@ def test_workers_and_errors(stack: Stack, tmp_path: Path) -> None:
     nobody = subprocess.run([*PLUMEFORGE, "runs", "--url", "http://127.0.0.1:9"],
                             capture_output=True, text=True, timeout=60)
     assert nobody.returncode == 1 and "cannot reach" in nobody.stderr
+
+
+def test_submit_gets_the_run_budget_check(stack: Stack, tmp_path: Path) -> None:
+    path = write_yaml(tmp_path, name="astronomic_cli", population=100_000, generations=100_000,
+                      evaluations=100)
+    out = _cli(stack, "submit", str(path), ok=False)
+    if out.returncode == 0:  # the fault: do not leave a 10^12-evaluation run on the worker
+        with stack.client() as c:
+            c.post(f"/api/runs/{out.stdout.strip().splitlines()[-1]}/cancel")
+    assert out.returncode == 1 and "error 422" in out.stderr, out.stderr
+    assert "max_run_evaluations" in out.stderr and "100000000" in out.stderr, out.stderr

@@ -1,45 +1,181 @@
-"""schemathesis over /openapi.json of a real stack: no 5xx, every response fits the schema.
+"""schemathesis over every operation of /openapi.json, against a real stack with no
+workers: runs are created, paused, cancelled and deleted but never evaluated, so the
+answers do not depend on timing.
 
-About 25 operations × 25 generated cases (≥ 500 requests), bounded to a few minutes;
-the event stream (endless by design) is left out. Marked slow.
+- Stateless, every operation but GET /api/events: the schema's examples, schemathesis'
+  coverage cases (boundaries, wrong types, undeclared methods) and EXAMPLES generated
+  cases each, valid and invalid. The event stream is left out because it is endless by
+  design: a generated GET of it never completes.
+- Stateful: schemathesis' state machine follows the schema's OpenAPI links (POST
+  /api/runs → the run's own operations, pause → resume/cancel, cancel → delete, POST
+  .../validations → its GET, GET /api/experiments/{name} → POST /api/runs with that
+  template as the body, ...), STATEFUL scenarios of up to STEPS calls.
+
+Checks on every response: no 5xx, no status code the schema does not list, body and
+content type as documented, and for undeclared methods a 405 whose Allow lists the
+schema's methods. Cases come from PLUMEFORGE_FUZZ_SEED (fixed by default, so CI runs the
+same ones); another seed: ``PLUMEFORGE_FUZZ_SEED=7 .venv/bin/pytest
+tests/api/test_schema_fuzz.py``. Marked slow: a few minutes.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections import Counter, defaultdict
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
+from typing import Any
 
+import httpx
 import pytest
 import schemathesis
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, seed, settings
 from schemathesis.checks import not_a_server_error
-from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
+from schemathesis.specs.openapi.checks import (
+    allow_header_conformance,
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+    unsupported_method,
+)
 
+from services.api import Settings, create_app
 from tests.api.stack import Stack, running_stack
 
 pytestmark = pytest.mark.slow
+
+SEED = int(os.environ.get("PLUMEFORGE_FUZZ_SEED", "20261217"))
+EXAMPLES, STATEFUL, STEPS = 200, 100, 8
+CHECKS = [not_a_server_error, status_code_conformance, response_schema_conformance,
+          content_type_conformance, unsupported_method, allow_header_conformance]
+CONFIG = {"seed": SEED, "request-timeout": 60,
+          "generation": {"mode": "all", "database": "none"},
+          # the schema's own links only (no inferred ones)
+          "phases": {"stateful": {"inference": {"algorithms": []}}},
+          "checks": {"enabled": False,
+                     **{check.__name__: {"enabled": True} for check in CHECKS}}}
+TALLY: Counter[str] = Counter()  # requests by operation and phase, statuses
+SECONDS: dict[str, float] = defaultdict(float)  # time answering, by operation
 
 
 @pytest.fixture(scope="module")
 def fuzzed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
     with running_stack(tmp_path_factory.mktemp("fuzz"), workers=0) as s:
         yield s
+        CANCELS.shutdown(wait=True)
 
 
-def test_no_server_error_and_schema_conformance(fuzzed: Stack) -> None:
-    schema = schemathesis.openapi.from_url(f"{fuzzed.url}/openapi.json")
-    operations = [r.ok() for r in schema.exclude(path="/api/events").get_all_operations()]
-    assert len(operations) >= 20
-    requests = 0
+def _served_schema() -> dict[str, Any]:
+    """/openapi.json as `up` serves it, from the same code in-process: pytest parametrizes
+    the operations when it collects, before a stack runs (test_the_schema_is_the_served_one
+    compares it with the stack's)."""
+    stub = SimpleNamespace(store=None)  # the schema does not depend on the coordinator
+    spec: dict[str, Any] = create_app(Settings(), stub).openapi()  # type: ignore[arg-type]
+    return spec
 
-    for operation in operations:
-        @given(case=operation.as_strategy())
-        @settings(max_examples=25, deadline=None, database=None,
-                  suppress_health_check=list(HealthCheck))
-        def check(case: schemathesis.Case) -> None:
-            nonlocal requests
-            requests += 1
-            case.call_and_validate(base_url=fuzzed.url, timeout=30, checks=[
-                not_a_server_error, response_schema_conformance, content_type_conformance])
 
-        check()
-    assert requests >= 500
+SPEC = _served_schema()
+schema = schemathesis.openapi.from_dict(SPEC, config=schemathesis.Config.from_dict(
+    CONFIG)).exclude(path="/api/events")
+POPULATION_CAP = 100  # trees a fuzzed run starts with at most (its loop builds them)
+
+
+@schema.hook("map_body")
+def _modest_population(context: schemathesis.HookContext, body: Any) -> Any:
+    """An accepted run really starts, and its loop's CPU grows with the population (the
+    default 500 trees: ~0.6 s; 100,000: ~19 s). So a run body asks for at most
+    POPULATION_CAP (the default too); invalid populations (< 10, > 100,000, not an
+    integer) go as generated, and test_runs.py and the schema's bounds cover the edges."""
+    if not isinstance(body, dict) or context.operation is None or \
+            context.operation.label != "POST /api/runs":
+        return body
+    population = body.get("population", 500)
+    if type(population) is int and POPULATION_CAP < population <= 100_000:
+        return {**body, "population": POPULATION_CAP}
+    return body
+
+
+CANCELS = ThreadPoolExecutor(1, thread_name_prefix="fuzz-cancel")
+
+
+def _cancel(stack: Stack, run_id: str) -> None:
+    with contextlib.suppress(httpx.HTTPError):
+        httpx.post(f"{stack.url}/api/runs/{run_id}/cancel", timeout=120)
+
+
+def _stop(stack: Stack, run_id: str) -> None:
+    """Cancel a run the fuzzing created, so runs do not pile up (their loops cost CPU), on a
+    thread: a cancel returns once the run's loop has stopped, which takes a while, and
+    whatever a later request finds of the run (409, 204, ...) is documented."""
+    CANCELS.submit(_cancel, stack, run_id)
+
+
+def _count(case: schemathesis.Case, response: schemathesis.Response, phase: str) -> None:
+    status = response.status_code
+    SECONDS[case.operation.label] += response.elapsed
+    TALLY[phase] += 1
+    TALLY[f"{phase} {case.operation.label}"] += 1
+    TALLY[f"{phase} {case.operation.label} → {status}"] += 1
+    TALLY[f"status {status}"] += 1
+
+
+def test_the_schema_is_the_served_one(fuzzed: Stack) -> None:
+    assert httpx.get(f"{fuzzed.url}/openapi.json", timeout=60).json() == SPEC
+
+
+@schema.parametrize()
+@settings(max_examples=EXAMPLES, deadline=None, database=None,
+          suppress_health_check=list(HealthCheck))
+def test_every_operation(case: schemathesis.Case, fuzzed: Stack) -> None:
+    response = case.call_and_validate(base_url=fuzzed.url, checks=CHECKS)
+    _count(case, response, "stateless")
+    if case.operation.label == "POST /api/runs" and response.status_code == 201:
+        _stop(fuzzed, response.json()["run_id"])
+
+
+def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> None:
+    created: list[str] = []
+
+    class Workflow(schema.as_state_machine()):  # type: ignore[misc]
+        rule_order_seed = SEED
+
+        def get_call_kwargs(self, case: schemathesis.Case) -> dict[str, Any]:
+            return {"base_url": fuzzed.url}
+
+        def after_call(self, response: schemathesis.Response, case: schemathesis.Case) -> None:
+            super().after_call(response, case)
+            _count(case, response, "stateful")
+            if case.operation.label == "POST /api/runs" and response.status_code == 201:
+                created.append(response.json()["run_id"])
+
+        def teardown(self) -> None:  # a scenario's runs stop with it: a bounded load
+            for run_id in created:
+                _stop(fuzzed, run_id)
+            created.clear()
+            super().teardown()
+
+    seed(SEED)(Workflow)
+    Workflow.run(settings=settings(max_examples=STATEFUL, stateful_step_count=STEPS,
+                                   deadline=None, database=None, phases=[Phase.generate],
+                                   suppress_health_check=list(HealthCheck)))
+    stateless = {k: n for k, n in TALLY.items() if k.startswith("stateless ") and "→" not in k}
+    report = (f"schemathesis, seed {SEED}: {TALLY['stateless']} stateless requests over "
+              f"{len(stateless)} operations (fewest {min(stateless.values(), default=0)}), "
+              f"{TALLY['stateful']} stateful calls; statuses "
+              f"{dict(sorted((k, n) for k, n in TALLY.items() if k.startswith('status')))}")
+    with capsys.disabled():
+        print(f"\n{report}")
+        if os.environ.get("PLUMEFORGE_FUZZ_TALLY"):  # every operation → status count
+            print("\n".join(f"{n:6d} {k}" for k, n in sorted(TALLY.items()) if "→" in k))
+            slowest = sorted(SECONDS.items(), key=lambda kt: -kt[1])
+            print("\n".join(f"{t:6.1f} s {k}" for k, t in slowest))
+    assert TALLY["stateful"] >= STATEFUL * 2, report
+    # links were followed with the ids they carry: a created run was paused, resumed...
+    followed = {k for k, n in TALLY.items() if k.startswith("stateful ") and n}
+    assert {"stateful POST /api/runs → 201", "stateful GET /api/runs/{run_id} → 200",
+            "stateful POST /api/runs/{run_id}/pause → 200",
+            "stateful POST /api/runs/{run_id}/cancel → 200",
+            "stateful DELETE /api/runs/{run_id} → 204"} <= followed, sorted(followed)
+    assert not [k for k in TALLY if k.startswith("status 5")], report

@@ -37,6 +37,19 @@ def test_mutations_need_the_token(guarded: Stack) -> None:
         assert anonymous.get("/api/runs").json()["total"] == 1
 
 
+def test_the_bearer_scheme_is_case_insensitive(guarded: Stack) -> None:
+    """RFC 7235: the auth scheme is case-insensitive; the token itself is not."""
+    with httpx.Client(base_url=guarded.url, timeout=60) as c:
+        def status(authorization: str) -> int:
+            return c.delete("/api/runs/nope", headers={"Authorization": authorization}).status_code
+
+        for scheme in ("Bearer", "bearer", "BEARER", "bEaReR"):
+            assert status(f"{scheme} {TOKEN}") == 404, scheme  # let through: no such run
+        for wrong in (f"Bearer {TOKEN.upper()}", f"Basic {TOKEN}", f"Bearer{TOKEN}",
+                      f"Bearer {TOKEN}x", "Bearer", ""):
+            assert status(wrong) == 401, wrong
+
+
 def _listening(port: int) -> set[str]:
     """Local addresses of the LISTEN sockets on `port` (from /proc/net/tcp and tcp6)."""
     found = set()

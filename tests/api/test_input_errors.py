@@ -1,0 +1,82 @@
+"""Inputs JSON cannot echo (NaN, ±Infinity) and integers beyond 64 bits: 422 naming the
+field, never a 500, and the keep-alive connection stays usable."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import httpx
+import pytest
+
+from tests.api.stack import experiment
+
+HUGE = "99999999999999999999"  # > 2**64
+
+
+@pytest.mark.parametrize(("path", "body", "loc", "echoed"), [
+    ("/api/runs", '{"name": "x", "crossover_rate": NaN}', ["body", "crossover_rate"], "NaN"),
+    ("/api/runs", '{"name": "x", "population": Infinity}', ["body", "population"], "Infinity"),
+    ("/api/runs", '{"name": "x", "method": "gpi", "infotaxis": {"df": NaN, "r": 1, "tau": 1}}',
+     ["body", "infotaxis", "df"], "NaN"),
+    ("/api/runs/{rid}/validations", '{"instances": NaN}', ["body", "instances"], "NaN"),
+    ("/api/runs/{rid}/validations", '{"generation": -Infinity}', ["body", "generation"],
+     "-Infinity"),
+])
+def test_non_finite_numbers_are_422_naming_the_field(client: httpx.Client,
+                                                     finished_run: dict[str, Any], path: str,
+                                                     body: str, loc: list[str],
+                                                     echoed: str) -> None:
+    r = client.post(path.format(rid=finished_run["run_id"]), content=body,
+                    headers={"content-type": "application/json"})
+    assert r.status_code == 422, (r.status_code, r.text[:300])
+    problem = next(p for p in r.json()["detail"] if p["loc"] == loc)
+    assert problem["input"] == echoed, problem
+    # the same keep-alive connection answers the next request
+    assert client.get("/api/health").status_code == 200
+
+
+@pytest.mark.parametrize(("path", "params", "loc"), [
+    ("/api/runs/{rid}/generations", {"after": "9223372036854775807"}, ["query", "after"]),
+    ("/api/runs/{rid}/generations", {"after": HUGE}, ["query", "after"]),
+    ("/api/runs/{rid}/trajectories", {"generation": HUGE}, ["query", "generation"]),
+    (f"/api/runs/{{rid}}/trajectories/best/{HUGE}/0", {}, ["path", "generation"]),
+    (f"/api/runs/{{rid}}/trajectories/best/0/{HUGE}", {}, ["path", "index"]),
+    (f"/api/runs/{{rid}}/generations/{HUGE}/best", {}, ["path", "generation"]),
+    (f"/api/runs/{{rid}}/generations/0/individuals/{HUGE}", {}, ["path", "index"]),
+    ("/api/runs", {"offset": HUGE}, ["query", "offset"]),
+])
+def test_integers_beyond_the_store_are_422(client: httpx.Client, finished_run: dict[str, Any],
+                                           path: str, params: dict[str, str],
+                                           loc: list[str]) -> None:
+    r = client.get(path.format(rid=finished_run["run_id"]), params=params)
+    assert r.status_code == 422, (path, params, r.status_code, r.text[:300])
+    (problem,) = r.json()["detail"]
+    assert problem["loc"] == loc and problem["type"] == "less_than_equal", problem
+    assert client.get("/api/health").status_code == 200
+
+
+def test_a_huge_generation_in_a_validation_body_is_422(client: httpx.Client,
+                                                       finished_run: dict[str, Any]) -> None:
+    r = client.post(f"/api/runs/{finished_run['run_id']}/validations",
+                    content='{"generation": ' + HUGE + "}",
+                    headers={"content-type": "application/json"})
+    assert r.status_code == 422, r.text[:300]
+    assert r.json()["detail"][0]["loc"] == ["body", "generation"]
+
+
+def test_a_params_file_the_os_refuses_is_422(client: httpx.Client) -> None:
+    r = client.post("/api/runs", json={"name": "x", "method": "gpi",
+                                       "infotaxis": {"params_file": "p" * 300}})
+    assert r.status_code == 422, r.text[:300]  # a file name too long for the OS
+    (problem,) = r.json()["detail"]
+    assert problem["loc"] == ["body", "infotaxis"] and "params_file" in problem["msg"]
+
+
+def test_a_config_the_engine_refuses_is_422_not_a_failed_run(client: httpx.Client) -> None:
+    r = client.post("/api/runs", json=experiment(name="all_elite", population=30, elite_size=30))
+    if r.status_code == 201:  # the fault: accepted, and the run fails as it starts
+        client.post(f"/api/runs/{r.json()['run_id']}/cancel")
+    assert r.status_code == 422, r.text[:300]
+    (problem,) = r.json()["detail"]
+    assert problem["loc"] == ["body", "elite_size"] and problem["input"] == 30, problem
+    assert "no room for variation" in problem["msg"], problem

@@ -1,0 +1,165 @@
+"""Request limits: the body size (413, counted as it streams), string lengths and a run's
+evaluation budget (422), with their defaults on the session stack and set by env vars on
+a second stack (no workers: nothing it accepts is evaluated)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from typing import Any
+
+import httpx
+import pytest
+
+from tests.api.stack import Stack, experiment, running_stack
+
+MiB = 1024 * 1024
+SMALL_BODY, SMALL_BUDGET = 65_536, 5_000  # the limits stack's settings
+
+
+@pytest.fixture(scope="module")
+def limited(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
+    env = {"PLUMEFORGE_MAX_BODY_BYTES": str(SMALL_BODY),
+           "PLUMEFORGE_MAX_RUN_EVALUATIONS": str(SMALL_BUDGET)}
+    with running_stack(tmp_path_factory.mktemp("limited"), env=env, workers=0) as s:
+        yield s
+
+
+class Streamed:
+    """A valid experiment JSON of `total` bytes (a long description), produced lazily; counts
+    what the client was allowed to send before the server answered."""
+
+    def __init__(self, total: int, name: str = "huge") -> None:
+        self.head = json.dumps(experiment(name=name))[:-1].encode() + b', "description": "'
+        self.tail = b'"}'
+        self.total = total
+        self.sent = 0
+
+    def __iter__(self) -> Iterator[bytes]:
+        yield self.head
+        self.sent = len(self.head)
+        left = self.total - len(self.head) - len(self.tail)
+        while left > 0:
+            piece = b"x" * min(64 * 1024, left)
+            left -= len(piece)
+            self.sent += len(piece)
+            yield piece
+        self.sent += len(self.tail)
+        yield self.tail
+
+
+def _too_large(r: httpx.Response, limit: int) -> None:
+    assert r.status_code == 413, (r.status_code, r.text[:300])
+    assert r.headers["content-type"] == "application/json"
+    (problem,) = r.json()["detail"]
+    assert problem["loc"] == ["body"] and problem["type"] == "too_large", problem
+    assert str(limit) in problem["msg"] and "max_body_bytes" in problem["msg"], problem
+    assert "PLUMEFORGE_MAX_BODY_BYTES" in problem["msg"], problem
+
+
+def _names(client: httpx.Client) -> list[str]:
+    return [r["name"] for r in client.get("/api/runs", params={"limit": 1000}).json()["runs"]]
+
+
+def test_a_declared_length_over_1_mib_is_413_unread(client: httpx.Client) -> None:
+    body = Streamed(64 * MiB, name="declared_huge")
+    r = client.post("/api/runs", content=iter(body), headers={
+        "content-type": "application/json", "content-length": str(body.total)})
+    _too_large(r, MiB)
+    assert body.sent < 16 * MiB, body.sent  # refused on the header, not after reading
+    assert "declared_huge" not in _names(client)
+    assert client.get("/api/health").status_code == 200
+
+
+def test_a_chunked_body_over_1_mib_is_413_while_streaming(client: httpx.Client) -> None:
+    body = Streamed(64 * MiB, name="chunked_huge")
+    r = client.post("/api/runs", content=iter(body), headers={"content-type": "application/json"})
+    assert r.request.headers.get("transfer-encoding") == "chunked"
+    _too_large(r, MiB)
+    assert body.sent < 16 * MiB, body.sent  # the server stopped reading near 1 MiB
+    assert "chunked_huge" not in _names(client)
+
+
+def test_a_body_under_the_limit_is_read(client: httpx.Client) -> None:
+    r = client.post("/api/runs", json={"instances": 3, "pad": "x" * (MiB // 2)})
+    assert r.status_code == 422  # read and validated, not refused for its size
+
+
+@pytest.mark.parametrize(("where", "body", "loc"), [
+    ("body", {"description": "d" * 2001}, ["body", "description"]),
+    ("body", {"environment": "e" * 65}, ["body", "environment"]),
+    ("body", {"start": "s" * 65}, ["body", "start"]),
+    ("body", {"infotaxis": {"params_file": "p" * 1025}}, ["body", "infotaxis", "params_file"]),
+    ("query", {"name": "n" * 201}, ["query", "name"]),
+])
+def test_free_text_fields_of_a_run_are_bounded(client: httpx.Client, where: str,
+                                               body: dict[str, Any], loc: list[str]) -> None:
+    if where == "query":
+        r = client.post("/api/runs", json=experiment(name="bounded"), params=body)
+    else:
+        r = client.post("/api/runs", json=experiment(name="bounded", **body))
+    assert r.status_code == 422, r.text[:300]
+    problem = next(p for p in r.json()["detail"] if p["loc"] == loc)
+    assert problem["type"] == "string_too_long", problem
+
+
+def test_posted_controller_text_and_ids_are_bounded(client: httpx.Client,
+                                                    finished_run: dict[str, Any]) -> None:
+    rid = finished_run["run_id"]
+    r = client.post(f"/api/runs/{rid}/validations", json={"controller": "1 " * 50_001})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "controller"]
+    assert r.json()["detail"][0]["type"] == "string_too_long"
+    for path, loc in ((f"/api/runs/{'r' * 65}", ["path", "run_id"]),
+                      (f"/api/runs/{rid}/validations/{'v' * 65}", ["path", "validation_id"]),
+                      (f"/api/experiments/{'e' * 65}", ["path", "name"]),
+                      (f"/api/environments/{'e' * 65}", ["path", "name"])):
+        r = client.get(path)
+        assert r.status_code == 422, (path, r.status_code)
+        assert r.json()["detail"][0]["loc"] == loc and r.json()["detail"][0]["type"] == \
+            "string_too_long", (path, r.text[:300])
+
+
+def test_a_run_over_the_default_budget_is_422(client: httpx.Client) -> None:
+    r = client.post("/api/runs", json=experiment(name="astronomic", population=100_000,
+                                                 generations=100_000, evaluations=100))
+    if r.status_code == 201:  # the fault: do not leave a 10^12-evaluation run on the worker
+        client.post(f"/api/runs/{r.json()['run_id']}/cancel")
+    assert r.status_code == 422, r.text[:300]
+    (problem,) = r.json()["detail"]
+    assert problem["loc"] == ["body"] and problem["type"] == "run_too_large", problem
+    assert problem["input"] == {"population": 100_000, "generations": 100_000,
+                                "evaluations": 100}
+    assert "1000000000000" in problem["msg"] and "100000000" in problem["msg"], problem
+    assert "max_run_evaluations" in problem["msg"], problem
+    assert "PLUMEFORGE_MAX_RUN_EVALUATIONS" in problem["msg"], problem
+
+
+def test_every_bundled_experiment_fits_the_default_budget() -> None:
+    from common.config import configs_dir, load_experiment
+    from services.api import Settings
+
+    limit = Settings().max_run_evaluations
+    budgets = {p.stem: (e := load_experiment(p.stem)).population * e.generations * e.evaluations
+               for p in configs_dir("experiments").glob("*.yaml")}
+    assert len(budgets) >= 30 and max(budgets.values()) == 150_000
+    assert max(budgets.values()) * 100 <= limit
+
+
+def test_limits_follow_their_env_vars(limited: Stack) -> None:
+    with limited.client() as c:
+        r = c.post("/api/runs", json=experiment(name="padded", description="x" * 1000),
+                   params={"name": "z"})
+        assert r.status_code == 201, r.text  # a 1 KB body, 90 evaluations
+        c.post(f"/api/runs/{r.json()['run_id']}/cancel")
+        _too_large(c.post("/api/runs", content=b"[" + b" " * SMALL_BODY + b"]",
+                          headers={"content-type": "application/json"}), SMALL_BODY)
+        at = c.post("/api/runs", json=experiment(name="at_limit", population=50,
+                                                 generations=100, evaluations=1))
+        assert at.status_code == 201, at.text
+        c.post(f"/api/runs/{at.json()['run_id']}/cancel")
+        over = c.post("/api/runs", json=experiment(name="over", population=50, generations=101,
+                                                   evaluations=1))
+        assert over.status_code == 422, over.text
+        msg = over.json()["detail"][0]["msg"]
+        assert "5050" in msg and "5000" in msg and "PLUMEFORGE_MAX_RUN_EVALUATIONS" in msg, msg
+        assert _names(c) == ["z", "at_limit"]
