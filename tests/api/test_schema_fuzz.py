@@ -30,6 +30,7 @@ from typing import Any
 
 import httpx
 import pytest
+import requests
 import schemathesis
 from hypothesis import HealthCheck, Phase, seed, settings
 from schemathesis.checks import not_a_server_error
@@ -79,36 +80,38 @@ def _served_schema() -> dict[str, Any]:
 SPEC = _served_schema()
 schema = schemathesis.openapi.from_dict(SPEC, config=schemathesis.Config.from_dict(
     CONFIG)).exclude(path="/api/events")
-POPULATION_CAP = 100  # trees a fuzzed run starts with at most (its loop builds them)
+# An accepted run really starts, and its loop's CPU grows with the trees it first builds:
+# the default 500 trees of depth ≤ 6 take ~0.6 s; 100,000 trees ~19 s; 100 trees of depth
+# 17 ~11 s. So a fuzzed run asks for at most these (their defaults, 500 and 6, included),
+# in every phase; values outside the schema's bounds go as generated.
+CAPS = {"population": (100, 500, 100_000), "init_max_depth": (8, 6, 17)}  # cap, default, max
 
 
-@schema.hook("map_body")
-def _modest_population(context: schemathesis.HookContext, body: Any) -> Any:
-    """An accepted run really starts, and its loop's CPU grows with the population (the
-    default 500 trees: ~0.6 s; 100,000: ~19 s). So a run body asks for at most
-    POPULATION_CAP (the default too); invalid populations (< 10, > 100,000, not an
-    integer) go as generated, and test_runs.py and the schema's bounds cover the edges."""
-    if not isinstance(body, dict) or context.operation is None or \
-            context.operation.label != "POST /api/runs":
-        return body
-    population = body.get("population", 500)
-    if type(population) is int and POPULATION_CAP < population <= 100_000:
-        return {**body, "population": POPULATION_CAP}
-    return body
+def _modest(case: schemathesis.Case) -> None:
+    if case.operation.label != "POST /api/runs" or not isinstance(case.body, dict):
+        return
+    for field, (cap, default, most) in CAPS.items():
+        value = case.body.get(field, default)
+        if type(value) is int and cap < value <= most:
+            case.body = {**case.body, field: cap}
 
 
 CANCELS = ThreadPoolExecutor(1, thread_name_prefix="fuzz-cancel")
+SESSION = requests.Session()  # schemathesis' transport; one keep-alive connection
 
 
 def _cancel(stack: Stack, run_id: str) -> None:
-    with contextlib.suppress(httpx.HTTPError):
-        httpx.post(f"{stack.url}/api/runs/{run_id}/cancel", timeout=120)
+    with contextlib.suppress(httpx.HTTPError), httpx.Client(base_url=stack.url,
+                                                           timeout=120) as c:
+        c.post(f"/api/runs/{run_id}/cancel")
+        c.delete(f"/api/runs/{run_id}")
 
 
 def _stop(stack: Stack, run_id: str) -> None:
-    """Cancel a run the fuzzing created, so runs do not pile up (their loops cost CPU), on a
-    thread: a cancel returns once the run's loop has stopped, which takes a while, and
-    whatever a later request finds of the run (409, 204, ...) is documented."""
+    """Cancel and delete a run the fuzzing created, so runs do not pile up (their loops cost
+    CPU, and every list of runs grows), on a thread: a cancel returns once the run's loop
+    has stopped, which takes a while, and whatever a later request finds of the run (409,
+    404, ...) is documented."""
     CANCELS.submit(_cancel, stack, run_id)
 
 
@@ -129,7 +132,8 @@ def test_the_schema_is_the_served_one(fuzzed: Stack) -> None:
 @settings(max_examples=EXAMPLES, deadline=None, database=None,
           suppress_health_check=list(HealthCheck))
 def test_every_operation(case: schemathesis.Case, fuzzed: Stack) -> None:
-    response = case.call_and_validate(base_url=fuzzed.url, checks=CHECKS)
+    _modest(case)
+    response = case.call_and_validate(base_url=fuzzed.url, session=SESSION, checks=CHECKS)
     _count(case, response, "stateless")
     if case.operation.label == "POST /api/runs" and response.status_code == 201:
         _stop(fuzzed, response.json()["run_id"])
@@ -141,8 +145,12 @@ def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> 
     class Workflow(schema.as_state_machine()):  # type: ignore[misc]
         rule_order_seed = SEED
 
+        def before_call(self, case: schemathesis.Case) -> None:
+            super().before_call(case)
+            _modest(case)
+
         def get_call_kwargs(self, case: schemathesis.Case) -> dict[str, Any]:
-            return {"base_url": fuzzed.url}
+            return {"base_url": fuzzed.url, "session": SESSION}
 
         def after_call(self, response: schemathesis.Response, case: schemathesis.Case) -> None:
             super().after_call(response, case)
