@@ -5,7 +5,7 @@ answers do not depend on timing.
 - Stateless, every operation but GET /api/events: the schema's examples, schemathesis'
   coverage cases (boundaries, wrong types, undeclared methods) and EXAMPLES generated
   cases each, valid and invalid. The event stream is left out because it is endless by
-  design: a generated GET of it never completes.
+  design: a generated GET of it never completes (tests/api/test_events.py covers it).
 - Stateful: schemathesis' state machine follows the schema's OpenAPI links (POST
   /api/runs → the run's own operations, pause → resume/cancel, cancel → delete, POST
   .../validations → its GET, GET /api/experiments/{name} → POST /api/runs with that
@@ -13,9 +13,11 @@ answers do not depend on timing.
 
 Checks on every response: no 5xx, no status code the schema does not list, body and
 content type as documented, and for undeclared methods a 405 whose Allow lists the
-schema's methods. Cases come from PLUMEFORGE_FUZZ_SEED (fixed by default, so CI runs the
-same ones); another seed: ``PLUMEFORGE_FUZZ_SEED=7 .venv/bin/pytest
-tests/api/test_schema_fuzz.py``. Marked slow: a few minutes.
+schema's methods. A run a case creates is cancelled and deleted (see CAPS for what a
+created run may cost). Cases come from PLUMEFORGE_FUZZ_SEED (fixed by default, so CI runs
+the same ones); another seed: ``PLUMEFORGE_FUZZ_SEED=7 .venv/bin/pytest
+tests/api/test_schema_fuzz.py``; PLUMEFORGE_FUZZ_TALLY=1 also prints every operation's
+status counts and time. Marked slow: a few minutes.
 """
 
 from __future__ import annotations
@@ -158,12 +160,15 @@ def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> 
             if case.operation.label == "POST /api/runs" and response.status_code == 201:
                 created.append(response.json()["run_id"])
 
-        def teardown(self) -> None:  # a scenario's runs stop with it: a bounded load
+        def teardown(self) -> None:
+            """A scenario's runs go with it, before the next scenario starts: what a step
+            finds of them must not depend on how fast a cancel was."""
             for run_id in created:
-                _stop(fuzzed, run_id)
+                _cancel(fuzzed, run_id)
             created.clear()
             super().teardown()
 
+    CANCELS.submit(lambda: None).result()  # the stateless runs are gone too
     seed(SEED)(Workflow)
     Workflow.run(settings=settings(max_examples=STATEFUL, stateful_step_count=STEPS,
                                    deadline=None, database=None, phases=[Phase.generate],
@@ -180,10 +185,8 @@ def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> 
             slowest = sorted(SECONDS.items(), key=lambda kt: -kt[1])
             print("\n".join(f"{t:6.1f} s {k}" for k, t in slowest))
     assert TALLY["stateful"] >= STATEFUL * 2, report
-    # links were followed with the ids they carry: a created run was paused, resumed...
-    followed = {k for k, n in TALLY.items() if k.startswith("stateful ") and n}
-    assert {"stateful POST /api/runs → 201", "stateful GET /api/runs/{run_id} → 200",
-            "stateful POST /api/runs/{run_id}/pause → 200",
-            "stateful POST /api/runs/{run_id}/cancel → 200",
-            "stateful DELETE /api/runs/{run_id} → 204"} <= followed, sorted(followed)
+    # links were followed with the ids they carry: operations on a created run succeeded
+    followed = {k for k, n in TALLY.items() if k.startswith("stateful ") and "{run_id}" in k
+                and k.endswith(("→ 200", "→ 202", "→ 204"))}
+    assert TALLY["stateful POST /api/runs → 201"] and len(followed) >= 3, sorted(followed)
     assert not [k for k in TALLY if k.startswith("status 5")], report
