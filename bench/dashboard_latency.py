@@ -40,7 +40,7 @@ def main(generations: int = 20) -> None:
         sys.exit("needs Debian's chromium (apt-get install chromium)")
     tmp = Path(tempfile.mkdtemp())
     port = _port()
-    up = subprocess.Popen([sys.executable, "-m", "common.cli", "up", "--workers", "1",
+    up = subprocess.Popen([sys.executable, "-m", "plumeforge", "up", "--workers", "1",
                            "--db", str(tmp / "bench.db"), "--zenoh",
                            f"tcp/127.0.0.1:{_port()}", "--port", str(port)],
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,

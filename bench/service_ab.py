@@ -117,7 +117,7 @@ def _patch(store: Any, variant: str, stack: contextlib.ExitStack) -> None:
 def main() -> None:
     from common.config import load_experiment
     from common.evolution import LocalEvaluator
-    from services._bench import _local_rate, _service_rate, service_stack
+    from plumeforge.cli._bench_service import _local_rate, _service_rate, service_stack
 
     rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 36
     variant = sys.argv[2] if len(sys.argv) > 2 else "nocommit"

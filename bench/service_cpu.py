@@ -82,7 +82,7 @@ def _local(exp: Any) -> dict[str, Any]:
 
 
 def _service(exp: Any) -> dict[str, Any]:
-    from services._bench import service_stack
+    from plumeforge.cli._bench_service import service_stack
 
     last = exp.generations - 1
     snaps: dict[int, Snapshot] = {}

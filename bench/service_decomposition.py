@@ -83,7 +83,7 @@ def _summary(rows: list[tuple[float, float, int]]) -> tuple[float, float, float]
 def main() -> None:
     from common.config import load_experiment
     from common.evolution import LocalEvaluator
-    from services._bench import service_stack
+    from plumeforge.cli._bench_service import service_stack
 
     rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 8
     exp = load_experiment("g1_stable_corner").model_copy(update={"generations": 8})

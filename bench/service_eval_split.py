@@ -128,7 +128,7 @@ def main() -> None:
     from common.config import load_experiment
     from common.evolution import LocalEvaluator, evolve
     from common.evolution._local import _warm
-    from services._bench import service_stack
+    from plumeforge.cli._bench_service import service_stack
 
     rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 4
     processes = int(sys.argv[2]) if len(sys.argv) > 2 else 2

@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-PLUMEFORGE = [sys.executable, "-m", "common.cli"]
+PLUMEFORGE = [sys.executable, "-m", "plumeforge"]
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:

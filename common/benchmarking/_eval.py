@@ -17,9 +17,7 @@ import numba
 import numpy as np
 
 from common.config import load_environment
-from common.controllers import load_named_controller
-from common.controllers._compile import compile_controller
-from common.controllers._episode import run_episode
+from common.controllers import compile_controller, load_named_controller, run_episode
 from common.sim import generate_instance, start_poses
 
 __all__ = ["bench_eval"]

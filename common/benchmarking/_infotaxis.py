@@ -22,8 +22,7 @@ import numpy as np
 from numba import njit
 
 from common.config import load_environment
-from common.controllers._compile import infotaxis_controller
-from common.controllers._episode import run_episode
+from common.controllers import infotaxis_controller, run_episode
 from common.infotaxis import (
     PlumeModel,
     bayes_update,
@@ -32,8 +31,7 @@ from common.infotaxis import (
     model_vector,
     synthetic_searches,
 )
-from common.sim import generate_instance, start_poses
-from common.sim._jit import hot_kernel
+from common.sim import generate_instance, hot_kernel, start_poses
 
 __all__ = ["EI_STABLE_CORNER", "bench_infotaxis"]
 

@@ -4,6 +4,20 @@ See docs/controllers.md for the controller file format and the bundled
 thesis controllers.
 """
 
+from common.controllers._compile import (
+    CompiledController,
+    ControllerCompileError,
+    compile_controller,
+    infotaxis_controller,
+)
+from common.controllers._episode import EpisodeResult, run_episode
+from common.controllers._evaluation import (
+    EvaluationOutcome,
+    Scenario,
+    ValidationResult,
+    evaluate,
+    validate,
+)
 from common.controllers._library import (
     PRIMITIVE_SETS,
     controller_names,
@@ -17,12 +31,23 @@ from common.controllers._text import ControllerSyntaxError, parse_controller
 
 __all__ = [
     "PRIMITIVE_SETS",
+    "CompiledController",
+    "ControllerCompileError",
     "ControllerSyntaxError",
+    "EpisodeResult",
+    "EvaluationOutcome",
+    "Scenario",
+    "ValidationResult",
+    "compile_controller",
     "controller_names",
     "controllers_dir",
+    "evaluate",
+    "infotaxis_controller",
     "load_controller",
     "load_named_controller",
     "parse_controller",
     "primitives_of",
+    "run_episode",
+    "validate",
     "write_controller",
 ]

@@ -18,8 +18,7 @@ import numpy as np
 from numba import njit
 
 from common._memo import by_identity
-from common.gp import Genome, PrimitiveSet, osl_primitives, validate
-from common.gp._kernels import subtree_ends
+from common.gp import Genome, PrimitiveSet, osl_primitives, subtree_ends, validate
 from common.infotaxis import PlumeModel, model_vector
 
 __all__ = [

@@ -28,8 +28,7 @@ from common.controllers._kernel import (
     run_episode_kernel,
 )
 from common.controllers._random import MAX_ROBOTS
-from common.infotaxis._model import P_DT_OBS, P_EVERY
-from common.infotaxis._robot import InfotaxisBuffers, empty_buffers, make_buffers
+from common.infotaxis import P_DT_OBS, P_EVERY, InfotaxisBuffers, empty_buffers, make_buffers
 from common.sim import EnvironmentInstance, PlumeTape, World
 
 __all__ = ["EpisodeResult", "run_episode"]

@@ -35,12 +35,19 @@ from numba import njit
 
 from common.controllers._compile import CompiledController
 from common.controllers._random import episode_uniform
-from common.infotaxis._robot import InfotaxisBuffers, infotaxis_goal, infotaxis_observe
-from common.sim import PlumeTape, World
-from common.sim._jit import hot_kernel
-from common.sim._motion import drive_step, motion_budget
-from common.sim._scripted import near_source
-from common.sim._sensing import anemometer, concentration_at, sensor_output, sensor_update
+from common.infotaxis import InfotaxisBuffers, infotaxis_goal, infotaxis_observe
+from common.sim import (
+    PlumeTape,
+    World,
+    anemometer,
+    concentration_at,
+    drive_step,
+    hot_kernel,
+    motion_budget,
+    near_source,
+    sensor_output,
+    sensor_update,
+)
 
 __all__ = ["F_COLUMNS", "I_COLUMNS", "MOTION_NONE", "run_episode_kernel"]
 

@@ -26,12 +26,14 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig, load_environment
-from common.controllers._compile import (
+from common.controllers import (
     CompiledController,
+    EvaluationOutcome,
+    Scenario,
     compile_controller,
+    evaluate,
     infotaxis_controller,
 )
-from common.controllers._evaluation import EvaluationOutcome, Scenario, evaluate
 from common.evolution._parameters import format_infotaxis_genes
 from common.ga import GAConfig, GAEngine, GAState, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
@@ -46,8 +48,7 @@ from common.gp import (
     state_to_bytes,
     validate,
 )
-from common.infotaxis import PlumeModel
-from common.infotaxis._idb import idb_rmse
+from common.infotaxis import PlumeModel, idb_rmse
 from common.sim import cached_instance
 
 __all__ = [

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from common.gp._selection import check_room, resolve_immigrants
+from common.selection import check_room, resolve_immigrants
 
 __all__ = ["EI_BOUNDS", "EI_GENES", "GAConfig"]
 

@@ -27,7 +27,7 @@ from scipy.stats import qmc
 
 from common.ga._config import GAConfig
 from common.ga._state import GAState
-from common.gp._selection import elite_indices, tournament
+from common.selection import elite_indices, tournament
 
 __all__ = ["GAEngine"]
 

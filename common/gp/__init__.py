@@ -30,10 +30,10 @@ from common.gp._gsyngp import (
 )
 from common.gp._gsyngp_kernel import merge_rows
 from common.gp._init import ramped_half_and_half, random_tree
+from common.gp._kernels import subtree_ends
 from common.gp._mutation import MutationVariant, mutate_parameter, node_mutation
 from common.gp._primitives import ParamKind, ParamSpec, PrimitiveSet, Symbol
 from common.gp._render import render
-from common.gp._selection import elite_indices, immigrant_counts, tournament
 from common.gp._sets import ant_primitives, osl_primitives, regression_primitives
 from common.gp._sgp import subtree_crossover
 from common.gp._simplify import simplify
@@ -62,7 +62,6 @@ __all__ = [
     "Symbol",
     "ant_primitives",
     "depth",
-    "elite_indices",
     "genome_from_json",
     "genome_from_nodes",
     "genome_nodes",
@@ -70,7 +69,6 @@ __all__ = [
     "gsyngp_crossover",
     "gsyngp_distance",
     "gsyngp_steps",
-    "immigrant_counts",
     "lcs_masks",
     "merge_rows",
     "mutate_parameter",
@@ -87,6 +85,6 @@ __all__ = [
     "state_to_bytes",
     "state_to_json",
     "subtree_crossover",
-    "tournament",
+    "subtree_ends",
     "validate",
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
-from common.gp._selection import check_room, resolve_immigrants
+from common.selection import check_room, resolve_immigrants
 
 __all__ = ["Algorithm", "GPConfig"]
 

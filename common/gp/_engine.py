@@ -30,9 +30,9 @@ from common.gp._gsyngp import gsyngp_crossover
 from common.gp._init import ramped_half_and_half
 from common.gp._mutation import node_mutation
 from common.gp._primitives import PrimitiveSet
-from common.gp._selection import elite_indices, tournament
 from common.gp._sgp import subtree_crossover
 from common.gp._state import GPState
+from common.selection import elite_indices, tournament
 
 __all__ = ["GPEngine"]
 

@@ -18,6 +18,8 @@ from common.infotaxis._map import (
 )
 from common.infotaxis._model import (
     N_PARAMS,
+    P_DT_OBS,
+    P_EVERY,
     PlumeModel,
     correlation_length,
     detection_rate,
@@ -38,6 +40,8 @@ from common.infotaxis._synthetic import SyntheticResult, synthetic_searches
 __all__ = [
     "MOVES",
     "N_PARAMS",
+    "P_DT_OBS",
+    "P_EVERY",
     "T_G",
     "T_HIT",
     "T_MISS",

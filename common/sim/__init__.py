@@ -14,6 +14,7 @@ from common.sim._generate import (
     make_world,
 )
 from common.sim._geometry import clearance, raycast
+from common.sim._jit import hot_kernel
 from common.sim._maps import PlumeMaps, plume_maps
 from common.sim._motion import drive_step, motion_budget
 from common.sim._scripted import near_source, surge_cast_episode
@@ -51,6 +52,7 @@ __all__ = [
     "filament_peak",
     "generate_instance",
     "grid_shape",
+    "hot_kernel",
     "interpolate_wind",
     "make_world",
     "motion_budget",

@@ -17,11 +17,14 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from common.config import ExperimentConfig
-from common.controllers import parse_controller
-from common.controllers._evaluation import validate
-from common.evolution import scenario_of
-from common.evolution._parameters import parse_infotaxis_genes
-from common.evolution._runs import controller_of, plume_model_of, primitive_set_of
+from common.controllers import parse_controller, validate
+from common.evolution import (
+    controller_of,
+    parse_infotaxis_genes,
+    plume_model_of,
+    primitive_set_of,
+    scenario_of,
+)
 from services.api._errors import InvalidError, NotFoundError
 from services.api._service import RunService
 
@@ -61,7 +64,7 @@ class ValidationService:
 
     @staticmethod
     def _parse(exp: ExperimentConfig, text: str) -> Any:
-        from common.controllers._compile import compile_controller
+        from common.controllers import compile_controller
 
         if exp.method in ("ei", "idb"):  # the text is the three Infotaxis parameters
             try:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.controllers._evaluation import Scenario
+from common.controllers import Scenario
 from common.evolution import RunEngine, fitness_range, generation_stats, scenario_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
@@ -323,8 +323,8 @@ def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
     `scenario` is ``scenario_of(exp)``, given by a caller that replays every
     generation: building it reads the environment's YAML, 3 of the replay's 4 ms.
     """
-    from common.controllers._episode import run_episode
-    from common.evolution._runs import controller_of
+    from common.controllers import run_episode
+    from common.evolution import controller_of
     from common.sim import cached_instance, episode_start
 
     scenario = scenario or scenario_of(exp)
@@ -343,8 +343,8 @@ def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
 def validate_best(exp: ExperimentConfig, run_id: str, generation: int,
                   payload: dict[str, Any]) -> tuple[dict[str, Any], list[TrajectoryRecord]]:
     """Validation of the final best on the scenario's instances, with trajectories."""
-    from common.controllers._evaluation import validate
-    from common.evolution._runs import controller_of
+    from common.controllers import validate
+    from common.evolution import controller_of
 
     result = validate(controller_of(exp, payload), scenario_of(exp), exp.validation_instances,
                       keep_trajectories=True)

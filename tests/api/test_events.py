@@ -13,7 +13,7 @@ from typing import Any
 
 import httpx
 
-from services._client import sse_events
+from plumeforge.cli._client import sse_events
 from tests.api.stack import Stack, experiment, wait_run
 
 Event = tuple[str, dict[str, Any]]

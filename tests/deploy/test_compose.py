@@ -1,22 +1,23 @@
 """docker-compose.yml against the real CLI: there is no Docker engine here to run it.
 
 Every `plumeforge` command in the file is parsed (not run) by the same
-commands the installed console script registers (entry point group
-`plumeforge.commands`), so a renamed or removed option, or a value out of
-its range, fails here instead of in a container.
+application the console script runs (`plumeforge.cli.build_app`), so a
+renamed or removed option, or a value out of its range, fails here instead
+of in a container.
 """
 
 from __future__ import annotations
 
 import subprocess
 import sys
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
 import pytest
 import typer
 import yaml
+
+from plumeforge.cli import build_app
 
 ROOT = Path(__file__).resolve().parents[2]
 COMPOSE = ROOT / "docker-compose.yml"
@@ -32,11 +33,8 @@ def compose() -> dict[str, Any]:
 
 @pytest.fixture(scope="module")
 def cli() -> CLI:
-    """The service and worker commands exactly as `plumeforge` registers them."""
-    app = typer.Typer()
-    for entry in entry_points(group="plumeforge.commands"):
-        entry.load()(app)
-    group = typer.main.get_command(app)
+    """Every command exactly as `plumeforge` registers them."""
+    group = typer.main.get_command(build_app())
     assert isinstance(group, CLI)
     return group
 

@@ -7,8 +7,9 @@ import statistics
 
 from typer.testing import CliRunner
 
-from common.cli import _gp_commands  # noqa: F401  (registers the command)
-from common.cli._app import app
+from plumeforge.cli import build_app
+
+app = build_app()
 
 
 def _run(*args: str) -> list[dict]:

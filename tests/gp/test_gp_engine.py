@@ -15,7 +15,6 @@ from common.gp import (
     depth,
     genome_from_json,
     genome_to_json,
-    immigrant_counts,
     state_from_bytes,
     state_from_json,
     state_to_bytes,
@@ -23,6 +22,7 @@ from common.gp import (
     validate,
 )
 from common.gp.benchmarks import AntProblem, RegressionProblem
+from common.selection import immigrant_counts
 from tests.gp.gp_strategies import PSETS
 
 

@@ -17,9 +17,9 @@ from common.gp import (
     node_mutation,
     osl_primitives,
     subtree_crossover,
-    tournament,
     validate,
 )
+from common.selection import tournament
 from tests.gp.gp_strategies import PSETS, deep_tree, pset_and_pair, trees
 
 

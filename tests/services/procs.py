@@ -20,7 +20,7 @@ from typing import Any
 import httpx
 import yaml
 
-PLUMEFORGE = [sys.executable, "-m", "common.cli"]
+PLUMEFORGE = [sys.executable, "-m", "plumeforge"]
 
 TINY = {"name": "tiny", "algorithm": "g1", "environment": "stable", "start": "corner",
         "fitness": "F2", "evaluations": 2, "population": 60, "generations": 4, "seed": 3,

@@ -12,7 +12,7 @@ import statistics
 
 import pytest
 
-from services._bench import (
+from plumeforge.cli._bench_service import (
     BenchError,
     _dispatch_rate,
     _wait_for_workers,

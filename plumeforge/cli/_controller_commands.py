@@ -8,10 +8,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from common.cli._app import app, bench_app
-
 if TYPE_CHECKING:
-    from common.controllers._evaluation import Scenario
+    from common.controllers import Scenario
     from common.gp import Genome, PrimitiveSet
 
 ControllerArg = Annotated[str, typer.Argument(help="controller file or bundled name (alg_6_1)")]
@@ -31,7 +29,7 @@ def _controller(name: str) -> tuple[PrimitiveSet, Genome]:
 
 def _scenario(env: str, start: str, robots: int, fitness: str = "F2") -> Scenario:
     from common.config import ConfigError, load_environment
-    from common.controllers._evaluation import Scenario
+    from common.controllers import Scenario
 
     try:
         return Scenario(load_environment(env), start, robots, fitness)  # type: ignore[arg-type]
@@ -40,7 +38,7 @@ def _scenario(env: str, start: str, robots: int, fitness: str = "F2") -> Scenari
 
 
 def _compiled(pset: PrimitiveSet, genome: Genome) -> Any:
-    from common.controllers._compile import ControllerCompileError, compile_controller
+    from common.controllers import ControllerCompileError, compile_controller
 
     try:
         return compile_controller(pset, genome)
@@ -48,7 +46,6 @@ def _compiled(pset: PrimitiveSet, genome: Genome) -> Any:
         raise typer.BadParameter(str(err), param_hint="CONTROLLER") from None
 
 
-@app.command()
 def simulate(
     controller: ControllerArg,
     env: EnvOpt = "stable",
@@ -60,7 +57,7 @@ def simulate(
     out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
 ) -> None:
     """Run a controller once and draw its trajectories over the plume."""
-    from common.controllers._episode import run_episode
+    from common.controllers import run_episode
     from common.sim import episode_start, generate_instance, plume_maps
     from common.viz import plot_plume
 
@@ -86,7 +83,6 @@ def simulate(
     typer.echo(f"wrote {path}")
 
 
-@app.command("validate-controller")
 def validate_controller(
     controller: ControllerArg,
     env: EnvOpt = "stable",
@@ -96,7 +92,7 @@ def validate_controller(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
 ) -> None:
     """Validate a controller on the scenario's instances (thesis 4.2.1)."""
-    from common.controllers._evaluation import validate
+    from common.controllers import validate
 
     pset, genome = _controller(controller)
     scenario = _scenario(env, start, robots)
@@ -114,7 +110,6 @@ def validate_controller(
         typer.echo(json.dumps({**summary, "durations_s": result.durations_s}))
 
 
-@app.command()
 def evolve(
     experiment: Annotated[str, typer.Argument(help="experiment YAML or bundled name")],
     local: Annotated[bool, typer.Option("--local", help="evaluate in-process / local pool")]
@@ -126,7 +121,7 @@ def evolve(
     = None,
 ) -> None:
     """Evolve a controller (GSynGP or standard GP) and validate the best."""
-    from common.cli._evolve_local import run_local
+    from plumeforge.cli._evolve_local import run_local
 
     if not local:
         raise typer.BadParameter("only --local is available until the coordinator lands; "
@@ -134,7 +129,6 @@ def evolve(
     run_local(experiment, processes or None, as_json, save)
 
 
-@bench_app.command("eval")
 def bench_eval_command(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
     repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
@@ -148,3 +142,11 @@ def bench_eval_command(
         typer.echo(f"{key:40s} {value}")
     if as_json:
         typer.echo(json.dumps(result))
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add this module's commands to the CLI (`bench`: the `plumeforge bench` group)."""
+    app.command()(simulate)
+    app.command("validate-controller")(validate_controller)
+    app.command()(evolve)
+    bench.command("eval")(bench_eval_command)

@@ -15,7 +15,7 @@ from typing import Annotated, Any
 
 import typer
 
-__all__ = ["register_client", "sse_events"]
+__all__ = ["register", "sse_events"]
 
 UrlOpt = Annotated[str, typer.Option("--url", envvar="PLUMEFORGE_URL",
                                      help="the API of a `plumeforge up`")]
@@ -115,7 +115,7 @@ def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
     return run
 
 
-def register_client(app: typer.Typer) -> None:
+def register(app: typer.Typer, bench: typer.Typer) -> None:
     @app.command()
     def submit(experiment: Annotated[str, typer.Argument(help="bundled name or YAML path")],
                url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,

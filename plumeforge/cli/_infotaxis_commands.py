@@ -7,10 +7,7 @@ from typing import Annotated
 
 import typer
 
-from common.cli._app import bench_app
 
-
-@bench_app.command("infotaxis")
 def bench_infotaxis_command(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
     repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
@@ -29,3 +26,8 @@ def bench_infotaxis_command(
         typer.echo(f"{key:36s} {value}")
     if as_json:
         typer.echo(json.dumps(result))
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add this module's commands to the CLI (`bench`: the `plumeforge bench` group)."""
+    bench.command("infotaxis")(bench_infotaxis_command)

@@ -20,17 +20,18 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
     JSON file (docs/infotaxis.md) for EI/IDB runs.
     """
     from common.config import INFOTAXIS_PARAMS_FORMAT, ConfigError, load_experiment
-    from common.controllers import write_controller
-    from common.controllers._evaluation import validate
+    from common.controllers import validate, write_controller
     from common.evolution import (
         LocalEvaluator,
+        controller_of,
         evolve,
         genome_of_payload,
+        is_ga,
+        payload_of_genome,
         payload_sha256,
         population_sha256,
         scenario_of,
     )
-    from common.evolution._runs import controller_of, is_ga, payload_of_genome
     from common.gp import simplify
 
     try:

@@ -1,4 +1,4 @@
-"""`plumeforge worker`: registered on the CLI through the plumeforge.commands entry point."""
+"""`plumeforge worker`: worker processes for a coordinator anywhere on the network."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import typer
 __all__ = ["register"]
 
 
-def register(app: typer.Typer) -> None:
+def register(app: typer.Typer, bench: typer.Typer) -> None:
     @app.command()
     def worker(
         connect: Annotated[str, typer.Option("--connect", help="router endpoint, tcp/HOST:PORT")]

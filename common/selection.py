@@ -1,11 +1,11 @@
-"""Parent selection, elitist survival and immigrant counts (thesis Tables 3.1, 4.2)."""
+"""Selection shared by the GP and GA engines: tournaments, elites, immigrants (minimising)."""
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["elite_indices", "immigrant_counts", "tournament"]
+__all__ = ["check_room", "elite_indices", "immigrant_counts", "resolve_immigrants", "tournament"]
 
 
 def tournament(fitness: npt.NDArray[np.float64], rng: np.random.Generator, n: int,

@@ -1,4 +1,4 @@
-"""`plumeforge up` and `plumeforge router`, registered via the plumeforge.commands entry point."""
+"""`plumeforge up`, `plumeforge router` and `plumeforge bench service`."""
 
 from __future__ import annotations
 
@@ -107,11 +107,7 @@ def _start_api(coordinator: Any, host: str | None, port: int | None, log_level: 
     return server
 
 
-def register(app: typer.Typer) -> None:
-    from services._client import register_client
-
-    register_client(app)
-
+def register(app: typer.Typer, bench: typer.Typer) -> None:
     @app.command()
     def up(
         workers: Annotated[int, typer.Option("--workers", min=0, max=1024,
@@ -200,9 +196,7 @@ def register(app: typer.Typer) -> None:
                 api.stop()
             coordinator.close()
 
-    from common.cli._app import bench_app
-
-    @bench_app.command("service")
+    @bench.command("service")
     def bench_service_command(
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
         experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
@@ -212,7 +206,7 @@ def register(app: typer.Typer) -> None:
             "--rounds", min=1, help="paired rounds: one local and one service run each")] = 40,
     ) -> None:
         """Service overhead vs in-process evaluation, and the pull queue's dispatch capacity."""
-        from services._bench import bench_service
+        from plumeforge.cli._bench_service import bench_service
 
         result = bench_service(experiment, generations, rounds)
         width = max(map(len, result))

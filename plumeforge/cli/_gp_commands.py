@@ -8,8 +8,6 @@ from typing import Annotated
 
 import typer
 
-from common.cli._app import app
-
 _PROBLEMS = ("santa_fe", "los_altos", "koza1", "koza3", "paige1", "keijzer12")
 _ALGORITHMS = ("sgp", "g1", "gr", "gh")
 
@@ -21,7 +19,6 @@ def _choice(value: str, allowed: tuple[str, ...], hint: str) -> str:
     return value
 
 
-@app.command("gp-benchmark")
 def gp_benchmark(
     problem: Annotated[str, typer.Option("--problem", help="|".join(_PROBLEMS))] = "santa_fe",
     algorithm: Annotated[str, typer.Option("--algorithm", help="|".join(_ALGORITHMS))] = "g1",
@@ -71,3 +68,8 @@ def gp_benchmark(
         "wall_s": round(sum(float(r["wall_s"] or 0.0) for r in rows), 2),
     }
     typer.echo(json.dumps(summary))
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add this module's commands to the CLI (`bench`: the `plumeforge bench` group)."""
+    app.command("gp-benchmark")(gp_benchmark)

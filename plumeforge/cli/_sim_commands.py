@@ -8,8 +8,6 @@ from typing import Annotated
 
 import typer
 
-from common.cli._app import app, bench_app
-
 EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="instance seed", min=0)]
 
@@ -23,7 +21,6 @@ def _load(env: str):  # type: ignore[no-untyped-def]
         raise typer.BadParameter(str(err), param_hint="--env") from None
 
 
-@app.command()
 def plume(
     env: EnvOpt = "stable",
     seed: SeedOpt = 1,
@@ -43,7 +40,6 @@ def plume(
                f"{inst.nbytes / 1e6:.2f} MB tape; wrote {path}")
 
 
-@app.command()
 def demo(
     env: EnvOpt = "stable",
     seed: SeedOpt = 1,
@@ -77,7 +73,6 @@ def demo(
     typer.echo(f"wrote {path}")
 
 
-@bench_app.command("sim")
 def bench_sim_command(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
     repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
@@ -91,3 +86,10 @@ def bench_sim_command(
         typer.echo(f"{key:32s} {value}")
     if as_json:
         typer.echo(json.dumps(result))
+
+
+def register(app: typer.Typer, bench: typer.Typer) -> None:
+    """Add this module's commands to the CLI (`bench`: the `plumeforge bench` group)."""
+    app.command()(plume)
+    app.command()(demo)
+    bench.command("sim")(bench_sim_command)

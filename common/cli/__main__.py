@@ -1,5 +1,0 @@
-"""`python -m common.cli` runs the plumeforge command line."""
-
-from common.cli import main
-
-main()
