@@ -40,8 +40,9 @@ COPY configs ./configs
 COPY common ./common
 COPY services ./services
 COPY workers ./workers
+COPY plumeforge ./plumeforge
 COPY deploy ./deploy
-RUN pip install --no-deps -e . && python -m compileall -q common services workers
+RUN pip install --no-deps -e . && python -m compileall -q common services workers plumeforge
 
 USER plumeforge
 # Compile the numba kernels once, here, instead of in every new container.

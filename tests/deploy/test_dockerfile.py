@@ -46,7 +46,10 @@ def test_base_image_entry_point_and_user() -> None:
 
 def test_every_copied_path_is_in_the_build_context() -> None:
     sources = [src for k, v in instructions() if k == "COPY" for src in shlex.split(v)[:-1]]
-    assert {"pyproject.toml", "common", "services", "workers", "configs"} <= set(sources)
+    found = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    packages = {name.rstrip("*") for name in found["packages"]["find"]["include"]}
+    assert packages == {"common", "services", "workers", "plumeforge"}
+    assert {"pyproject.toml", "configs"} | packages <= set(sources)  # every package ships
     for src in sources:
         assert (ROOT / src).exists(), src
     ignored = (ROOT / "deploy" / "Dockerfile.dockerignore").read_text().split()
