@@ -18,12 +18,12 @@ import time
 import numpy as np
 
 from common.config import load_experiment
-from common.evolution import RunEngine, evaluate_payload
+from common.evolution import evaluate_payload, method_of
 
 
 def main(experiment: str = "g1_stable_corner", passes: int = 3) -> None:
     exp = load_experiment(experiment)
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     state = engine.init()
     rng = np.random.default_rng(0)
     for _ in range(2):

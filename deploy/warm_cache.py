@@ -14,7 +14,7 @@ import os
 import time
 
 from common.config import ExperimentConfig, load_experiment
-from common.evolution import RunEngine, evaluate_payload
+from common.evolution import evaluate_payload, method_of
 
 
 def warm() -> float:
@@ -22,7 +22,7 @@ def warm() -> float:
     t0 = time.perf_counter()
     exp = ExperimentConfig.model_validate(
         {**load_experiment("quick").model_dump(), "population": 10, "evaluations": 1})
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     fitness = evaluate_payload(exp.model_dump_json(), 0, 0, engine.ask(engine.init())[0]).fitness
     if math.isnan(fitness):  # the kernels ran but computed nothing usable
         raise SystemExit("warm-up evaluation returned NaN fitness")

@@ -267,10 +267,10 @@ def die_with_parent(poll_s: float = 0.5) -> None:
 def warm_up() -> None:
     """Compile or load every kernel a job needs, before taking work."""
     from common.config import load_experiment
-    from common.evolution import RunEngine
+    from common.evolution import method_of
 
     exp = load_experiment("quick").model_copy(update={"population": 10})
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     evaluate_payload(exp.model_dump_json(), 0, 0, engine.ask(engine.init())[0])
 
 

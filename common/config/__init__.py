@@ -16,7 +16,9 @@ from common.config._experiment import (
     INFOTAXIS_PARAMS_FORMAT,
     ExperimentConfig,
     InfotaxisSettings,
+    method_names,
     read_infotaxis_params,
+    register_method_name,
 )
 from common.config._loading import (
     ConfigError,
@@ -50,6 +52,8 @@ __all__ = [
     "format_validation_error",
     "load_environment",
     "load_experiment",
+    "method_names",
     "parse_environment",
     "read_infotaxis_params",
+    "register_method_name",
 ]

@@ -17,15 +17,30 @@ import json
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from common.config._environment import _Model
 
-__all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings",
-           "read_infotaxis_params"]
+__all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings", "method_names",
+           "read_infotaxis_params", "register_method_name"]
 
 INFOTAXIS_PARAMS_FORMAT = "plumeforge.infotaxis-params/1"
 Positive = Annotated[float, Field(gt=0)]
+
+# The names `method` takes: common.evolution registers each method it knows (and a new
+# method registers its own), so the config never imports what it configures. The
+# built-in names are known from the start, so a config validates before that import.
+_METHOD_NAMES: list[str] = ["gp", "ei", "idb", "gpi"]
+
+
+def register_method_name(name: str) -> None:
+    """Allow ``method: name`` in experiments (common.evolution.register_method calls it)."""
+    if name not in _METHOD_NAMES:
+        _METHOD_NAMES.append(name)
+
+
+def method_names() -> list[str]:
+    return list(_METHOD_NAMES)
 
 
 def read_infotaxis_params(name_or_path: str) -> dict[str, Any]:
@@ -89,7 +104,9 @@ class ExperimentConfig(_Model):
 
     name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
-    method: Literal["gp", "ei", "idb", "gpi"] = "gp"
+    method: Annotated[str, Field(min_length=1, max_length=32, description="a registered "
+                                 "method (common.evolution.METHODS): gp, ei, idb, gpi, ...",
+                                 examples=["gp", "ei", "idb", "gpi"])] = "gp"
     algorithm: Literal["sgp", "g1", "gr", "gh"] = "g1"
     environment: Annotated[str, Field(min_length=1)] = "stable"
     start: Annotated[str, Field(min_length=1)] = "corner"
@@ -109,6 +126,13 @@ class ExperimentConfig(_Model):
     init_max_depth: Annotated[int, Field(ge=2, le=17)] = 6
     ga_mutation_rate: Annotated[float, Field(ge=0, le=1)] = 0.01  # per gene, EI/IDB
     infotaxis: InfotaxisSettings = InfotaxisSettings()
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, value: str) -> str:
+        if value not in _METHOD_NAMES:
+            raise ValueError(f"unknown method {value!r}; allowed: {', '.join(_METHOD_NAMES)}")
+        return value
 
     @model_validator(mode="after")
     def _gpi_has_parameters(self) -> ExperimentConfig:

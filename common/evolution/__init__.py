@@ -1,4 +1,4 @@
-"""Evolution runs over the ask/tell engines: the engine facade and the local loop."""
+"""Evolution runs: the methods (engines, payloads, controllers) and the local loop."""
 
 from common.evolution._local import (
     EvolutionResult,
@@ -8,39 +8,39 @@ from common.evolution._local import (
     generation_stats,
     population_sha256,
 )
-from common.evolution._parameters import format_infotaxis_genes, parse_infotaxis_genes
-from common.evolution._runs import (
-    RunEngine,
-    controller_of,
+from common.evolution._methods import (
+    METHODS,
+    Method,
+    Payload,
     evaluate_payload,
-    fitness_range,
-    genome_of_payload,
-    is_ga,
-    payload_of_genome,
-    payload_sha256,
+    method_class,
+    method_of,
     plume_model_of,
-    primitive_set_of,
+    register_method,
     scenario_of,
 )
+from common.evolution._parameters import format_infotaxis_genes, parse_infotaxis_genes
+from common.evolution._payloads import genome_of_payload, payload_of_genome, payload_sha256
 
 __all__ = [
+    "METHODS",
     "EvolutionResult",
     "GenerationStats",
     "LocalEvaluator",
-    "RunEngine",
-    "controller_of",
+    "Method",
+    "Payload",
     "evaluate_payload",
     "evolve",
-    "fitness_range",
     "format_infotaxis_genes",
     "generation_stats",
     "genome_of_payload",
-    "is_ga",
+    "method_class",
+    "method_of",
     "parse_infotaxis_genes",
     "payload_of_genome",
     "payload_sha256",
     "plume_model_of",
     "population_sha256",
-    "primitive_set_of",
+    "register_method",
     "scenario_of",
 ]

@@ -1,7 +1,7 @@
 """Evolution with a local evaluator: in-process or a spawn process pool.
 
 The loop is ask → evaluate → tell, `experiment.generations` times, through
-:class:`RunEngine`. An individual's evaluation seeds come from (run seed,
+:class:`Method`. An individual's evaluation seeds come from (run seed,
 generation, index in the ask list, evaluation), never from the process
 that runs it, so the result is the same for any number of processes.
 """
@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.evolution._runs import RunEngine, evaluate_payload, payload_sha256
+from common.evolution._methods import Method, evaluate_payload, method_of
+from common.evolution._payloads import payload_sha256
 
 __all__ = ["EvolutionResult", "GenerationStats", "LocalEvaluator", "evolve", "population_sha256"]
 
@@ -36,7 +37,7 @@ def _evaluate_chunk(exp_json: str, generation: int,
 def _warm(exp_json: str) -> None:
     """Compile / load the numba kernels and the training instance in a new worker."""
     exp = ExperimentConfig.model_validate_json(exp_json)
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     payload = engine.ask(engine.init())[0]
     evaluate_payload(exp_json, 0, 0, payload)
 
@@ -98,7 +99,7 @@ class GenerationStats:
         return dict(self.__dict__)
 
 
-def generation_stats(engine: RunEngine, state: Any, generation: int, evaluations: int,
+def generation_stats(engine: Method, state: Any, generation: int, evaluations: int,
                      seconds: float) -> GenerationStats:
     """Statistics of the population held by `state` after a tell.
 
@@ -113,7 +114,7 @@ def generation_stats(engine: RunEngine, state: Any, generation: int, evaluations
                            float(sizes.mean()), int(sizes[best]), evaluations, seconds, distinct)
 
 
-def population_sha256(engine: RunEngine, state: Any) -> str:
+def population_sha256(engine: Method, state: Any) -> str:
     """Hash of the whole population and its fitness (the run's fingerprint)."""
     payloads, f = engine.population(state)
     return payload_sha256({"population": payloads, "fitness": [float(v) for v in f]})
@@ -123,7 +124,7 @@ def population_sha256(engine: RunEngine, state: Any) -> str:
 class EvolutionResult:
     """The final state, the best individual and the per-generation history."""
 
-    engine: RunEngine
+    engine: Method
     state: Any
     best: Payload
     best_fitness: float
@@ -133,7 +134,7 @@ class EvolutionResult:
 def evolve(exp: ExperimentConfig, evaluator: Callable[[Sequence[Payload], int], np.ndarray],
            on_generation: Callable[[GenerationStats], None] | None = None) -> EvolutionResult:
     """Run `exp.generations` ask/evaluate/tell rounds from `exp.seed`."""
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     state = engine.init()
     history = []
     for generation in range(exp.generations):

@@ -1,7 +1,7 @@
 """The text form of a GA individual (EI, IDB): Infotaxis's three model parameters.
 
 ``Infotaxis(Df = 0.6567 m^2/s, R = 425 /s, tau = 373.7 s)`` is what a person
-reads (``RunEngine.describe``) and what the controller editor takes back: the
+reads (``Method.describe``) and what the controller editor takes back: the
 names in any order, the units optional, every value a positive finite number.
 """
 

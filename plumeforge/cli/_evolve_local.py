@@ -16,27 +16,23 @@ __all__ = ["run_local"]
 def run_local(experiment: str, processes: int | None, as_json: bool, save: Path | None) -> None:
     """Evolve, print the best individual (trees simplified), validate it.
 
-    `save` writes a controller file for GP/GPI runs and a best-parameters
-    JSON file (docs/infotaxis.md) for EI/IDB runs.
+    `save` writes what the method saves: a controller file for GP/GPI runs, a
+    best-parameters JSON file (docs/infotaxis.md) for EI/IDB runs.
     """
-    from common.config import INFOTAXIS_PARAMS_FORMAT, ConfigError, load_experiment
-    from common.controllers import validate, write_controller
+    from common.config import ConfigError, load_experiment
+    from common.controllers import validate
     from common.evolution import (
         LocalEvaluator,
-        controller_of,
         evolve,
-        genome_of_payload,
-        is_ga,
-        payload_of_genome,
+        method_of,
         payload_sha256,
         population_sha256,
-        scenario_of,
     )
-    from common.gp import simplify
 
     try:
         exp = load_experiment(experiment)
-        scenario = scenario_of(exp)
+        method = method_of(exp)
+        scenario = method.scenario
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err), param_hint="EXPERIMENT") from None
     console = Console(stderr=True)
@@ -56,34 +52,19 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
         result = evolve(exp, evaluator, tick)
     evolve_s = time.perf_counter() - t0
     engine = result.engine
-    pset = engine.pset
     size = engine.size(result.best)
-    if is_ga(exp):
-        typer.echo(f"best fitness {result.best_fitness:.6f} ({exp.method}), {evolve_s:.1f} s")
-        typer.echo(engine.describe(result.best))
-    else:
-        best = simplify(pset, genome_of_payload(pset, result.best))
-        typer.echo(f"best fitness {result.best_fitness:.6f} ({size} nodes, "
-                   f"{len(best)} after removing introns), {evolve_s:.1f} s")
-        typer.echo(engine.describe(payload_of_genome(best)))
-    v = validate(controller_of(exp, result.best), scenario, exp.validation_instances)
+    typer.echo(f"best fitness {result.best_fitness:.6f} ({engine.headline(result.best)}), "
+               f"{evolve_s:.1f} s")
+    typer.echo(engine.describe(engine.simplified(result.best)))
+    v = validate(engine.controller(result.best), scenario, exp.validation_instances)
     summary = v.summary()
     typer.echo(f"validation on {exp.validation_instances} instances of {exp.environment}/"
                f"{exp.start}: success {summary['success_rate']:.1%}, median duration "
                f"{summary['median_duration_s']} s")
     sha = payload_sha256(result.best)
-    if save is not None and is_ga(exp):
-        df, r, tau = result.best["genes"]
-        save.write_text(json.dumps({
-            "format": INFOTAXIS_PARAMS_FORMAT, "method": exp.method,
-            "environment": exp.environment, "start": exp.start, "df": df, "r": r, "tau": tau,
-            "experiment": exp.name, "seed": exp.seed, "fitness": result.best_fitness,
-            "validation_success_rate": summary["success_rate"],
-            "source": f"evolved by plumeforge, sha256 {sha}"}, indent=2) + "\n")
-        typer.echo(f"wrote {save}")
-    elif save is not None:
-        write_controller(save, pset, best, header=f"evolved by plumeforge: {exp.name}, "
-                         f"seed {exp.seed}, fitness {result.best_fitness:.6f}, sha256 {sha}")
+    if save is not None:
+        engine.save(save, result.best, result.best_fitness, summary["success_rate"],
+                    f"sha256 {sha}")
         typer.echo(f"wrote {save}")
     if as_json:
         typer.echo(json.dumps({

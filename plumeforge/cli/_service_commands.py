@@ -18,10 +18,10 @@ __all__ = ["register"]
 def run_summary(store: Any, run_id: str) -> dict[str, Any]:
     """A run's outcome as JSON: per-generation best fitness and the population hash."""
     from common.config import ExperimentConfig
-    from common.evolution import RunEngine, payload_sha256, population_sha256
+    from common.evolution import method_of, payload_sha256, population_sha256
 
     run = store.get_run(run_id)
-    engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
+    engine = method_of(ExperimentConfig.model_validate(run.experiment))
     gens = store.list_generations(run_id)
     out: dict[str, Any] = {"run_id": run_id, "experiment": run.name, "status": run.status,
                            "generations": len(gens),
@@ -38,10 +38,8 @@ def run_summary(store: Any, run_id: str) -> dict[str, Any]:
 
 def describe_run(store: Any, summary: dict[str, Any]) -> str:
     """A run's outcome for a person: status, fitness, validation, the best controller."""
-    import numpy as np
-
     from common.config import ExperimentConfig
-    from common.evolution import RunEngine
+    from common.evolution import method_of
 
     run = store.get_run(summary["run_id"])
     lines = [f"run {run.run_id} ({run.name}): {run.status}, {summary['generations']} "
@@ -51,15 +49,9 @@ def describe_run(store: Any, summary: dict[str, Any]) -> str:
     if summary.get("validation_success_rate") is not None:
         lines[0] += f", validation success {summary['validation_success_rate']:.0%}"
     if run.engine_state is not None:
-        engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
-        payloads, fitness = engine.population(engine.loads(run.engine_state))
-        best = payloads[int(np.argmin(fitness))]
-        if "sym" in best:  # a tree: show it without introns, as the thesis does
-            from common.evolution import genome_of_payload, payload_of_genome
-            from common.gp import simplify
-
-            best = payload_of_genome(simplify(engine.pset, genome_of_payload(engine.pset,
-                                                                              best)))
+        engine = method_of(ExperimentConfig.model_validate(run.experiment))
+        best, _ = engine.best(engine.loads(run.engine_state))
+        best = engine.simplified(best)  # a tree without introns, as the thesis shows it
         lines.append(engine.describe(best))
     return "\n".join(lines)
 

@@ -148,9 +148,10 @@ def best_of_generation(request: Request, run_id: RunId, generation: Generation) 
         "index": "$response.body#/0/index"}})})
 def individuals(request: Request, run_id: RunId, generation: Generation) -> list[dict[str, Any]]:
     """Fitness and size of every individual of a generation, by index."""
-    return clean([{"index": i.index, "fitness": i.fitness, "size": len(i.payload.get("sym", [])) or
-             len(i.payload.get("genes", []))}
-                  for i in _runs(request).individuals(run_id, generation)])
+    svc = _runs(request)
+    method = svc.engine(svc.get_run(run_id))
+    return clean([{"index": i.index, "fitness": i.fitness, "size": method.size(i.payload)}
+                  for i in svc.individuals(run_id, generation)])
 
 
 @router.get("/{run_id}/generations/{generation}/individuals/{index}",

@@ -8,15 +8,18 @@ fields bounded, ValidationRequest the body of a validation.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+from functools import lru_cache
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from common.config import ExperimentConfig, InfotaxisSettings, read_infotaxis_params
+from common.evolution import method_class
 from services.store import GenerationRecord, RunRecord, TrajectoryRecord
 
-__all__ = ["MAX_INDEX", "ErrorBody", "ExperimentIn", "Problem", "RunOut", "RunPage",
+__all__ = ["MAX_INDEX", "ErrorBody", "ExperimentIn", "MethodView", "Problem", "RunOut", "RunPage",
            "ValidationRequest", "clean", "finite", "generation_out", "run_out", "trajectory_out"]
 
 MAX_INDEX = 2**31 - 1  # generations, indices, offsets: beyond any run, inside every store
@@ -69,6 +72,20 @@ class ErrorBody(BaseModel):
     detail: list[Problem]
 
 
+class MethodView(BaseModel):
+    """How a client shows a run of this method (common.evolution Method.view)."""
+
+    name: str = Field(description="the experiment's method: gp, gpi, ei, idb, ...")
+    title: str = Field(description="a short title, e.g. 'GP g1' or 'EI'")
+    individual: str = Field(description="what one individual is: 'controller' (a tree) or "
+                                        "'parameters' (a GA vector)")
+    size_unit: str = Field(description="what an individual's size counts")
+    fitness_label: str = Field(description="what the fitness values measure")
+    code_views: list[str] = Field(description="text forms of an individual: 'plain', and "
+                                              "'simplified' (introns removed) for trees")
+    edit_hint: str = Field(description="how the editor's text is changed")
+
+
 class RunOut(BaseModel):
     run_id: str
     name: str
@@ -81,6 +98,7 @@ class RunOut(BaseModel):
     best_fitness: float | None
     message: str
     experiment: dict[str, Any]
+    method: MethodView
 
 
 class RunPage(BaseModel):
@@ -115,7 +133,18 @@ def run_out(run: RunRecord) -> RunOut:
                   generations_done=run.generations_done,
                   generations=int(run.experiment.get("generations", 0)),
                   best_fitness=finite(run.best_fitness), message=run.message,
-                  experiment=run.experiment)
+                  experiment=run.experiment, method=MethodView(**method_view(run.experiment)))
+
+
+def method_view(experiment: dict[str, Any]) -> dict[str, Any]:
+    """The stored experiment's Method.view (validated once per distinct experiment)."""
+    return _view(json.dumps(experiment, sort_keys=True))
+
+
+@lru_cache(maxsize=256)
+def _view(experiment_json: str) -> dict[str, Any]:
+    exp = ExperimentConfig.model_validate_json(experiment_json)
+    return method_class(exp).view(exp)
 
 
 def generation_out(g: GenerationRecord) -> dict[str, Any]:

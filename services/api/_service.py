@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.evolution import RunEngine, genome_of_payload
+from common.evolution import Method, method_of
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.coordinator import Coordinator, CoordinatorError
 from services.store import (
@@ -45,7 +45,7 @@ class RunService:
         self.store = coordinator.store
         self.max_run_evaluations = max_run_evaluations
         self._lock = threading.Lock()
-        self._engines: dict[str, RunEngine] = {}
+        self._engines: dict[str, Method] = {}
 
     # -- runs ----------------------------------------------------------------------
     def create_run(self, exp: ExperimentConfig, name: str | None = None) -> RunRecord:
@@ -72,7 +72,7 @@ class RunService:
     def _check_engine(exp: ExperimentConfig) -> None:
         """What only the engine can tell: e.g. that the elite leaves room for offspring."""
         try:
-            RunEngine(exp)
+            method_of(exp)
         except ValueError as err:
             elite = "elite" in str(err)
             raise InvalidError(str(err), ["body", "elite_size"] if elite else ["body"],
@@ -133,10 +133,11 @@ class RunService:
         self.get_run(run_id)
         return self.store.list_generations(run_id, since=after + 1)
 
-    def engine(self, run: RunRecord) -> RunEngine:
+    def engine(self, run: RunRecord) -> Method:
+        """The run's method (cached: building it builds the primitive set)."""
         with self._lock:
             if run.run_id not in self._engines:
-                self._engines[run.run_id] = RunEngine(
+                self._engines[run.run_id] = method_of(
                     ExperimentConfig.model_validate(run.experiment))
             return self._engines[run.run_id]
 
@@ -171,12 +172,7 @@ class RunService:
         """An individual as JSON: genome, pseudo-code (plain and simplified), fitness, metrics."""
         engine = self.engine(self.get_run(run_id))
         code = engine.describe(ind.payload)
-        simplified = code
-        if "sym" in ind.payload:
-            from common.gp import render, simplify
-
-            simplified = render(engine.pset, simplify(engine.pset, genome_of_payload(
-                engine.pset, ind.payload)))
+        simplified = engine.describe(engine.simplified(ind.payload))
         return {"run_id": ind.run_id, "generation": ind.generation, "index": ind.index,
                 "fitness": ind.fitness, "size": engine.size(ind.payload),
                 "genome": ind.payload, "code": code, "code_simplified": simplified,

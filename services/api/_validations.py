@@ -17,14 +17,8 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from common.config import ExperimentConfig
-from common.controllers import parse_controller, validate
-from common.evolution import (
-    controller_of,
-    parse_infotaxis_genes,
-    plume_model_of,
-    primitive_set_of,
-    scenario_of,
-)
+from common.controllers import validate
+from common.evolution import Method, method_of
 from services.api._errors import InvalidError, NotFoundError
 from services.api._service import RunService
 
@@ -46,43 +40,33 @@ class ValidationService:
     def start(self, run_id: str, instances: int, controller: str | None = None,
               generation: int | None = None) -> dict[str, Any]:
         run = self.runs.get_run(run_id)
-        exp = ExperimentConfig.model_validate(run.experiment)
+        method = method_of(ExperimentConfig.model_validate(run.experiment))
         if controller is not None:
-            ctl, source = self._parse(exp, controller), "controller"
+            ctl, source = self._parse(method, controller), "controller"
         else:
             ind = (self.runs.best_of_run(run_id) if generation is None
                    else self.runs.best_of_generation(run_id, generation))
-            ctl, source = controller_of(exp, ind.payload), f"best of generation {ind.generation}"
+            ctl, source = method.controller(ind.payload), f"best of generation {ind.generation}"
         validation_id = uuid.uuid4().hex[:12]
         job: dict[str, Any] = {"validation_id": validation_id, "run_id": run_id, "source": source,
                "instances": instances, "status": "running", "created_at": time.time(),
                "finished_at": None, "result": None, "error": None}
         with self._lock:
             self._jobs[validation_id] = job
-        self._pool.submit(self._work, job, ctl, exp)
+        self._pool.submit(self._work, job, ctl, method)
         return dict(job)
 
     @staticmethod
-    def _parse(exp: ExperimentConfig, text: str) -> Any:
-        from common.controllers import compile_controller
-
-        if exp.method in ("ei", "idb"):  # the text is the three Infotaxis parameters
-            try:
-                return controller_of(exp, {"genes": parse_infotaxis_genes(text)})
-            except ValueError as err:
-                raise InvalidError(f"{err} (a {exp.method} run evolves Infotaxis's parameters)",
-                                   ["body", "controller"], text[:200]) from None
-        pset = primitive_set_of(exp)
+    def _parse(method: Method, text: str) -> Any:
+        """The posted text (a controller, or EI/IDB's Infotaxis line) compiled."""
         try:
-            genome = parse_controller(text, pset, "<posted controller>")
-            model = plume_model_of(exp) if exp.method == "gpi" else None
-            return compile_controller(pset, genome, model)
+            return method.parse(text)
         except ValueError as err:
             raise InvalidError(str(err), ["body", "controller"], text[:200]) from None
 
-    def _work(self, job: dict[str, Any], ctl: Any, exp: ExperimentConfig) -> None:
+    def _work(self, job: dict[str, Any], ctl: Any, method: Method) -> None:
         try:
-            result = validate(ctl, scenario_of(exp), job["instances"])
+            result = validate(ctl, method.scenario, job["instances"])
             out: dict[str, Any] = {**result.summary(), "durations_s": result.durations_s,
                                    "episodes": result.episodes}
             status = "finished"

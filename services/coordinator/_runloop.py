@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.controllers import Scenario
-from common.evolution import RunEngine, fitness_range, generation_stats, scenario_of
+from common.controllers import run_episode, validate
+from common.evolution import Method, generation_stats, method_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
 from services.store import (
@@ -143,9 +143,8 @@ class RunLoop(threading.Thread):
         self.stop_reason = ""
         self._job_ids: set[str] = set()
         self._writer: ThreadPoolExecutor
+        self._method: Method  # built by the run's own thread (run())
         self._exp_json = exp.model_dump_json()
-        self._fitness_range = fitness_range(exp)
-        self._scenario: Scenario | None = None  # built once, by the run's thread
 
     def stop(self, reason: str) -> None:
         """Ask the loop to stop after (pause) or instead of (cancel) this generation."""
@@ -173,9 +172,10 @@ class RunLoop(threading.Thread):
             log.exception("dropping the unfinished job rows of run %s failed", self.run_id)
 
     def _run(self) -> None:
-        engine = RunEngine(self.exp)
-        if self.record_best:
-            self._scenario = scenario_of(self.exp)
+        # built by the run's thread: an engine the experiment cannot make fails the run
+        engine = self._method = method_of(self.exp)
+        if self.record_best:  # the replay's scenario reads the YAML: once, here
+            assert engine.scenario is not None
         record = self.store.get_run(self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
         generation = record.generations_done
@@ -194,8 +194,8 @@ class RunLoop(threading.Thread):
             if batch is not None:  # later batches' job rows go with the previous commit
                 committer.submit(self.store.upsert_jobs, batch.records("queued"))
                 if self.record_best:  # load the replay's kernels while the workers work
-                    committer.submit(best_trajectory, self.exp, self.run_id, generation,
-                                     batch.payloads[0], self._scenario)
+                    committer.submit(best_trajectory, self._method, self.run_id, generation,
+                                     batch.payloads[0])
             try:
                 while batch is not None:
                     results = self._collect(batch)
@@ -220,7 +220,7 @@ class RunLoop(threading.Thread):
             return
         self._finish(engine, state)
 
-    def _next_batch(self, engine: RunEngine, state: Any, generation: int) -> _Batch | None:
+    def _next_batch(self, engine: Method, state: Any, generation: int) -> _Batch | None:
         """Ask for generation `generation` and dispatch it (None: the run ends or stops)."""
         if generation >= self.exp.generations or self.stop_event.is_set():
             return None
@@ -245,7 +245,7 @@ class RunLoop(threading.Thread):
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
                                  generation=generation, experiment=self._exp_json, items=items,
                                  noop=self.noop)
-            jobs.append(Job(message, collector.add, self.lease_s, self._fitness_range,
+            jobs.append(Job(message, collector.add, self.lease_s, self._method.fitness_range(),
                             collector.fail))
         return _Batch(generation, payloads, jobs, collector, t0)
 
@@ -257,7 +257,7 @@ class RunLoop(threading.Thread):
             self.dispatcher.cancel(batch.job_ids)
         return batch.collector.results if complete else None
 
-    def _commit(self, engine: RunEngine, state: Any, batch: _Batch,
+    def _commit(self, engine: Method, state: Any, batch: _Batch,
                 results: dict[int, ItemResult], seconds: float, queued: _Batch | None) -> None:
         """Commit a finished generation (commit thread), with its job rows and the next
         generation's."""
@@ -269,8 +269,7 @@ class RunLoop(threading.Thread):
         trajectories = []
         if self.record_best:
             best, _ = engine.best(state)
-            trajectories.append(best_trajectory(self.exp, self.run_id, generation, best,
-                                                self._scenario))
+            trajectories.append(best_trajectory(self._method, self.run_id, generation, best))
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
@@ -288,10 +287,10 @@ class RunLoop(threading.Thread):
         self.store.set_run_status(self.run_id, status)
         self.on_event("run_status", {"run_id": self.run_id, "status": status})
 
-    def _finish(self, engine: RunEngine, state: Any) -> None:
+    def _finish(self, engine: Method, state: Any) -> None:
         if not self.noop:
             payloads, f = engine.population(state)
-            summary, trajectories = validate_best(self.exp, self.run_id,
+            summary, trajectories = validate_best(self._method, self.run_id,
                                                   engine.generation(state) - 1,
                                                   payloads[int(np.argmin(f))])
             self.store.add_validation(ValidationRecord(self.run_id, engine.generation(state) - 1,
@@ -315,39 +314,29 @@ def _trajectory_record(run_id: str, generation: int, kind: str, index: int, traj
                             tuple(int(s) for s in traj.shape), meta)  # type: ignore[arg-type]
 
 
-def best_trajectory(exp: ExperimentConfig, run_id: str, generation: int,
-                    payload: dict[str, Any], scenario: Scenario | None = None
-                    ) -> TrajectoryRecord:
-    """The generation's best individual replayed on its first evaluation, recorded.
-
-    `scenario` is ``scenario_of(exp)``, given by a caller that replays every
-    generation: building it reads the environment's YAML, 3 of the replay's 4 ms.
-    """
-    from common.controllers import run_episode
-    from common.evolution import controller_of
+def best_trajectory(method: Method, run_id: str, generation: int,
+                    payload: dict[str, Any]) -> TrajectoryRecord:
+    """The generation's best individual replayed on its first evaluation, recorded."""
     from common.sim import cached_instance, episode_start
 
-    scenario = scenario or scenario_of(exp)
+    exp, scenario = method.exp, method.scenario
     env = scenario.environment
     instance_seed = exp.seed % scenario.instance_pool
     instance = cached_instance(env, instance_seed)
     poses, seed = episode_start(env, scenario.start, 0, scenario.robots,
                                 (exp.seed, generation, 0, 0), instance.world)
-    res = run_episode(controller_of(exp, payload), instance, poses, seed, record=True)
+    res = run_episode(method.controller(payload), instance, poses, seed, record=True)
     assert res.trajectory is not None
     return _trajectory_record(run_id, generation, "best", 0, res.trajectory, {
         "environment": env.name, "instance_seed": instance_seed, "start": scenario.start,
         "success": res.success_all, "steps": res.steps_run})
 
 
-def validate_best(exp: ExperimentConfig, run_id: str, generation: int,
+def validate_best(method: Method, run_id: str, generation: int,
                   payload: dict[str, Any]) -> tuple[dict[str, Any], list[TrajectoryRecord]]:
     """Validation of the final best on the scenario's instances, with trajectories."""
-    from common.controllers import validate
-    from common.evolution import controller_of
-
-    result = validate(controller_of(exp, payload), scenario_of(exp), exp.validation_instances,
-                      keep_trajectories=True)
+    result = validate(method.controller(payload), method.scenario,
+                      method.exp.validation_instances, keep_trajectories=True)
     summary = {**result.summary(), "durations_s": result.durations_s,
                "episodes": result.episodes}
     records = [_trajectory_record(run_id, generation, "validation", k, t,

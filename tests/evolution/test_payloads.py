@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from common.config import load_experiment
-from common.evolution import RunEngine, genome_of_payload, payload_of_genome
+from common.evolution import Method, genome_of_payload, method_of, payload_of_genome
 from common.gp import GenomeError
 
 
 @pytest.fixture(scope="module")
-def engine() -> RunEngine:
-    return RunEngine(load_experiment("g1_stable_corner").model_copy(update={"population": 60}))
+def engine() -> Method:
+    return method_of(load_experiment("g1_stable_corner").model_copy(update={"population": 60}))
 
 
-def _old_form(payload: dict, engine: RunEngine) -> dict:
+def _old_form(payload: dict, engine: Method) -> dict:
     """The matrix form's size, for comparison (reading real old payloads is tested on a
     database written by old code: tests/services/test_store_sqlite.py)."""
     genome = genome_of_payload(engine.pset, payload)
@@ -26,7 +26,7 @@ def _old_form(payload: dict, engine: RunEngine) -> dict:
     return {"sym": genome.sym.tolist(), "par": cells.tolist()}
 
 
-def test_round_trip_and_size(engine: RunEngine) -> None:
+def test_round_trip_and_size(engine: Method) -> None:
     state = engine.init()
     genomes = engine.engine.ask(state)
     payloads = engine.ask(state)
@@ -48,7 +48,7 @@ def test_round_trip_and_size(engine: RunEngine) -> None:
     (lambda p: {**p, "params": [float("inf")] * len(p["params"])}, "not finite"),
     (lambda p: {**p, "params": [float("nan")] * len(p["params"])}, "missing"),
 ])
-def test_malformed_params_are_refused(engine: RunEngine, change, message: str) -> None:
+def test_malformed_params_are_refused(engine: Method, change, message: str) -> None:
     payload = next(p for p in engine.ask(engine.init()) if p["params"])
     with pytest.raises(GenomeError, match=message):
         genome_of_payload(engine.pset, change(payload))

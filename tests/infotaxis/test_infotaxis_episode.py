@@ -15,7 +15,7 @@ from common.controllers._compile import (
 from common.controllers._episode import run_episode
 from common.controllers._evaluation import VALIDATION_TAG
 from common.controllers._text import parse_controller
-from common.evolution._runs import plume_model_of, scenario_of
+from common.evolution import plume_model_of, scenario_of
 from common.gp import osl_primitives
 from common.infotaxis import PlumeModel
 from common.infotaxis._robot import W_COUNT, W_SUM_U, W_SUM_V

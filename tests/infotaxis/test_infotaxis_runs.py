@@ -1,4 +1,4 @@
-"""EI, IDB and GPI through the one facade (RunEngine / evaluate_payload) and the configs."""
+"""EI, IDB and GPI through the one facade (Method / evaluate_payload) and the configs."""
 
 from __future__ import annotations
 
@@ -10,8 +10,7 @@ import pytest
 
 from common.config import ConfigError, ExperimentConfig, load_experiment
 from common.controllers._compile import INFOTAXIS_OP
-from common.evolution import RunEngine, evaluate_payload, evolve
-from common.evolution._runs import controller_of, genome_of_payload
+from common.evolution import evaluate_payload, evolve, genome_of_payload, method_of
 from common.gp import render
 
 EXPERIMENTS = [f"{m}_{e}_{s}" for m in ("ei", "gpi") for e in ("stable", "meandering",
@@ -55,7 +54,7 @@ def test_every_method_through_the_facade(method: str) -> None:
     extra = {"infotaxis": {"params_file": "ei_stable_corner"}} if method == "gpi" else {}
     exp = ExperimentConfig(name="t", method=method, population=12, generations=2,
                            evaluations=1, seed=3, **extra)
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     state = engine.init()
     payloads = engine.ask(state)
     assert len(payloads) == 12
@@ -74,14 +73,14 @@ def test_every_method_through_the_facade(method: str) -> None:
     if method in ("ei", "idb"):
         assert engine.size(pop[0]) == 3
         assert engine.describe(pop[0]).startswith("Infotaxis(Df = ")
-        assert controller_of(exp, pop[0]).uses_infotaxis
+        assert method_of(exp).controller(pop[0]).uses_infotaxis
 
 
 def test_gpi_trees_use_infotaxis_and_render_it() -> None:
     exp = load_experiment("gpi_short")
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     payloads = engine.ask(engine.init())
-    with_info = [p for p in payloads if INFOTAXIS_OP in controller_of(exp, p).op]
+    with_info = [p for p in payloads if INFOTAXIS_OP in method_of(exp).controller(p).op]
     assert with_info, "the initial population should contain Infotaxis() nodes"
     text = engine.describe(with_info[0])
     assert "Infotaxis()" in text

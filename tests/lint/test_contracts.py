@@ -47,7 +47,7 @@ def test_the_project_keeps_every_contract(tree: Path) -> None:
     ("common/sim/_wind.py", "import services", "layers"),  # common imports nothing above it
     ("services/store/_open.py", "import plumeforge.cli", "layers"),
     ("services/api/_app.py", "from common.sim._wind import grid_shape", "private"),
-    ("common/evolution/_runs.py", "from common.controllers._kernel import F_COLUMNS",
+    ("common/evolution/_methods.py", "from common.controllers._kernel import F_COLUMNS",
      "private"),
 ])
 def test_a_wrong_import_breaks_a_contract(tree: Path, module: str, line: str,

@@ -14,14 +14,14 @@ import numpy as np
 import pytest
 
 from common.config import load_experiment
-from common.evolution import RunEngine, generation_stats
+from common.evolution import Method, generation_stats, method_of
 from common.gp import Genome, state_from_bytes, state_to_json
 
 
-def _states(name: str, tells: int = 3) -> tuple[RunEngine, list[Any]]:
+def _states(name: str, tells: int = 3) -> tuple[Method, list[Any]]:
     """States after each of `tells` tells with random fitness (NaN and ties included)."""
     exp = load_experiment(name).model_copy(update={"population": 60})
-    engine = RunEngine(exp)
+    engine = method_of(exp)
     rng = np.random.default_rng(11)
     state, states = engine.init(), []
     for _ in range(tells):
@@ -33,7 +33,7 @@ def _states(name: str, tells: int = 3) -> tuple[RunEngine, list[Any]]:
     return engine, states
 
 
-def _reference_stats(engine: RunEngine, state: Any) -> tuple[Any, ...]:
+def _reference_stats(engine: Method, state: Any) -> tuple[Any, ...]:
     """generation_stats as it was computed from payloads."""
     payloads, f = engine.population(state)
     sizes = np.array([engine.size(p) for p in payloads])
@@ -77,7 +77,7 @@ def test_duplicates_count_once_and_signed_zeros_twice() -> None:
     assert generation_stats(engine, crafted, 0, 5, 0.0).diversity == 3 / 5
 
 
-def _same_state(a: Any, b: Any, engine: RunEngine) -> None:
+def _same_state(a: Any, b: Any, engine: Method) -> None:
     assert state_to_json(engine.pset, a) == state_to_json(engine.pset, b)
     np.testing.assert_array_equal(a.fitness, b.fitness)
     assert all(np.array_equal(x.par, y.par, equal_nan=True)
@@ -137,6 +137,6 @@ def test_a_truncated_blob_or_another_psets_blob_is_refused() -> None:
     blob = engine.dumps(states[0])
     with pytest.raises(ValueError, match="damaged"):
         engine.loads(blob[: len(blob) // 2])
-    other = RunEngine(load_experiment("gpi_short"))  # GPInfotaxis: another primitive set
+    other = method_of(load_experiment("gpi_short"))  # GPInfotaxis: another primitive set
     with pytest.raises(ValueError, match="state is for primitive set 'osl', not 'osl_infotaxis'"):
         other.loads(blob)

@@ -22,7 +22,7 @@ from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 
 from common.config import ExperimentConfig
-from common.evolution import RunEngine, generation_stats, genome_of_payload
+from common.evolution import generation_stats, genome_of_payload, method_of
 from services.store import (
     GenerationRecord,
     IndividualRecord,
@@ -286,7 +286,7 @@ def test_a_run_from_before_format_2_blobs_and_compact_payloads_resumes_exactly(
     individuals = [i for s in stored for i in s]
     assert all(set(i.payload) == {"sym", "par"} for i in individuals)  # the matrix form
 
-    engine = RunEngine(ExperimentConfig.model_validate(run.experiment))
+    engine = method_of(ExperimentConfig.model_validate(run.experiment))
     state = engine.loads(blob)
     assert (state.generation, len(state.population), len(state.pending)) == (3, 10, 7)
     genomes = [genome_of_payload(engine.pset, i.payload) for i in individuals]
