@@ -22,7 +22,7 @@ def payload_of_genome(genome: Genome) -> dict[str, Any]:
     """Compact JSON form: the symbol ids, and the values of the parameter cells the
     symbols use, row by row (a valid genome's non-NaN cells; the primitive set says
     which). 16 KB for a job of 64 trees, 3.5x less than a matrix with nulls, and 10x
-    faster to decode (docs/service.md)."""
+    faster to decode (docs/measurements/service-log.md)."""
     return {"sym": genome.sym.tolist(), "params": genome.par[~np.isnan(genome.par)].tolist()}
 
 
