@@ -8,7 +8,7 @@ import signal
 import time
 from typing import Any
 
-from workers._worker import worker_main
+from workers._worker import Worker, worker_main
 
 __all__ = ["run_workers", "start_worker_processes"]
 
@@ -16,13 +16,16 @@ log = logging.getLogger("plumeforge.worker")
 
 
 def start_worker_processes(connect: str, processes: int, prefix: str = "plumeforge",
-                           log_level: str = "INFO", zenoh_config: str | None = None
+                           log_level: str = "INFO", zenoh_config: str | None = None,
+                           worker: type[Worker] = Worker, warm: bool = True
                            ) -> list[multiprocessing.process.BaseProcess]:
-    """Start `processes` spawned worker processes (spawn: never fork a Zenoh session)."""
+    """Start `processes` spawned worker processes (spawn: never fork a Zenoh session);
+    `worker` is the loop they run (a benchmark's may answer without evaluating)."""
     ctx = multiprocessing.get_context("spawn")
     procs: list[multiprocessing.process.BaseProcess] = [
         ctx.Process(target=worker_main, args=(connect, prefix, processes),
-                    kwargs={"log_level": log_level, "zenoh_config": zenoh_config},
+                    kwargs={"log_level": log_level, "zenoh_config": zenoh_config,
+                            "worker": worker, "warm": warm},
                     name=f"worker-{k}", daemon=False)
         for k in range(processes)]
     for p in procs:

@@ -1,7 +1,10 @@
-"""One worker process: pull jobs over Zenoh, evaluate them, hand back results.
+"""One worker: pull jobs over a link, evaluate them, hand back results.
 
-The process opens its own client session (never shared across a fork),
-declares its liveliness token, warms the numba kernels, then runs three
+A worker process opens its own Zenoh client session (never shared across a
+fork) with its liveliness token (:class:`ZenohLink`); an in-process worker
+gets a link from the coordinator's in-process transport instead (the same
+:class:`Worker`, through the `common.wire.Link` interface). It warms the
+numba kernels, then runs three
 threads: a fetcher that long-polls `jobs/next` to keep up to `prefetch` jobs
 waiting locally, the main thread evaluating them one after the other, and a
 sender delivering results to `jobs/result` (retrying while the router is
@@ -27,25 +30,27 @@ import socket
 import threading
 import time
 import uuid
+from collections.abc import Callable
 from typing import Any
-
-import zenoh
 
 from common.evolution import evaluate_payload
 from common.wire import (
     Hello,
     ItemResult,
+    JobItem,
     JobMessage,
     Keys,
+    Link,
+    Reply,
     ResultMessage,
     WireError,
     client_config,
     decode,
     encode,
-    session_config,
+    open_session,
 )
 
-__all__ = ["Worker", "worker_main"]
+__all__ = ["Worker", "ZenohLink", "worker_main"]
 
 log = logging.getLogger("plumeforge.worker")
 
@@ -54,19 +59,43 @@ _SEND_RETRY_S = 300.0  # how long a result is retried while the router is away
 _SEND_RETRY_STOPPING_S = 3.0  # ... once the worker is stopping: an exit never hangs on it
 
 
-class Worker:
-    """The loop of one worker process."""
+class ZenohLink:
+    """A worker's Zenoh client session and its liveliness token (`common.wire.Link`)."""
 
-    def __init__(self, connect: str, prefix: str = "plumeforge", worker_id: str | None = None,
-                 prefetch: int = 1, poll_timeout_s: float = 12.0, processes: int = 1,
+    def __init__(self, connect: str, keys: Keys, worker_id: str,
                  zenoh_config: str | None = None) -> None:
+        self.connect = connect
+        # no router yet: back off and retry until it comes (SIGTERM ends the process)
+        self.session = open_session(client_config(connect), zenoh_config)
+        self.token = self.session.liveliness().declare_token(keys.worker(worker_id))
+
+    def query(self, key: str, payload: bytes, timeout: float) -> list[Reply]:
+        out = []
+        for reply in self.session.get(key, payload=payload, timeout=timeout):
+            if reply.ok is not None:
+                out.append(Reply(ok=reply.ok.payload.to_bytes()))
+            elif reply.err is not None:
+                out.append(Reply(err=reply.err.payload.to_bytes().decode(errors="replace")))
+        return out
+
+    def close(self) -> None:
+        if not self.session.is_closed():
+            self.token.undeclare()
+            self.session.close()
+
+
+class Worker:
+    """The loop of one worker: `link` is made for the worker's id (its presence)."""
+
+    def __init__(self, link: Callable[[str], Link], prefix: str = "plumeforge",
+                 worker_id: str | None = None, prefetch: int = 1, poll_timeout_s: float = 12.0,
+                 processes: int = 1, where: str = "") -> None:
         self.keys = Keys(prefix)
         self.worker_id = worker_id or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:4]}"
         self._hello = Hello(worker_id=self.worker_id, host=socket.gethostname(),
                             pid=os.getpid(), processes=processes)
         self.hello = encode(self._hello)
-        self.connect = connect
-        self.zenoh_config = zenoh_config
+        self.where = where  # for the log: the endpoint, "in-process"
         self.prefetch = prefetch
         self.poll_timeout_s = poll_timeout_s
         self.jobs: queue.Queue[JobMessage] = queue.Queue()
@@ -77,21 +106,7 @@ class Worker:
         self.stopping = threading.Event()
         self._stop_by: float | None = None  # monotonic time the last sends give up at
         self.evaluations = 0
-        self.session = self._open()
-        self.token = self.session.liveliness().declare_token(self.keys.worker(self.worker_id))
-
-    def _open(self) -> zenoh.Session:
-        delay = 0.2
-        while True:
-            try:
-                return zenoh.open(session_config(client_config(self.connect),
-                                                 self.zenoh_config))
-            except zenoh.ZError as err:  # no router yet: back off and retry
-                if self.stopping.is_set():
-                    raise
-                log.warning("cannot reach %s (%s); retrying in %.1f s", self.connect, err, delay)
-                time.sleep(delay)
-                delay = min(2 * delay, 4.0)
+        self.link = link(self.worker_id)
 
     # -- fetching -------------------------------------------------------------------
     def _fetch_loop(self) -> None:
@@ -113,15 +128,13 @@ class Worker:
                    else self.hello)
         delivered = False  # whether the coordinator took the poll, and so the riders
         try:
-            replies = self.session.get(self.keys.next_job, payload=payload,
-                                       timeout=self.poll_timeout_s)
+            replies = self.link.query(self.keys.next_job, payload, self.poll_timeout_s)
             for reply in replies:
                 if reply.ok is None:  # refused: a rider was ignored, or the router is odd
                     continue
                 delivered = True
-                data = reply.ok.payload.to_bytes()
-                if data:
-                    return decode(JobMessage, data)
+                if reply.ok:
+                    return decode(JobMessage, reply.ok)
         except WireError as err:
             log.error("dropped a malformed job: %s", err)
         except Exception as err:  # router away: the session reconnects by itself
@@ -156,11 +169,10 @@ class Worker:
                 give_up = min(give_up, self._stop_by)
             try:
                 wait = max(0.1, min(10.0, give_up - time.monotonic()))
-                replies = list(self.session.get(self.keys.result, payload=data, timeout=wait))
+                replies = self.link.query(self.keys.result, data, wait)
                 if any(r.ok is not None for r in replies):
                     return True
-                refusals = [r.err.payload.to_bytes().decode(errors="replace")
-                            for r in replies if r.err is not None]
+                refusals = [r.err for r in replies if r.err is not None]
                 if refusals:  # the coordinator read it and refused it: so would a resend
                     log.error("result for job %s refused: %s", message.job_id, refusals[0])
                     return False
@@ -178,18 +190,17 @@ class Worker:
                                       released=True))
 
     # -- evaluating -------------------------------------------------------------------
+    def evaluate_item(self, job: JobMessage, item: JobItem) -> ItemResult:
+        """One individual's fitness and metrics (a benchmark's worker may answer otherwise)."""
+        outcome = evaluate_payload(job.experiment, job.generation, item.index, item.payload)
+        return ItemResult(index=item.index, fitness=outcome.fitness, metrics=outcome.metrics)
+
     def evaluate(self, job: JobMessage) -> ResultMessage:
         t0 = time.perf_counter()
         results = []
         try:
             for item in job.items:
-                if job.noop:
-                    results.append(ItemResult(index=item.index, fitness=0.0))
-                    continue
-                outcome = evaluate_payload(job.experiment, job.generation, item.index,
-                                           item.payload)
-                results.append(ItemResult(index=item.index, fitness=outcome.fitness,
-                                          metrics=outcome.metrics))
+                results.append(self.evaluate_item(job, item))
         except Exception as exc:  # a bad job: give it back with the reason
             log.exception("job %s failed", job.job_id)
             return ResultMessage(job_id=job.job_id, attempt=job.attempt,
@@ -215,7 +226,7 @@ class Worker:
         sender = threading.Thread(target=self._send_loop, name="send", daemon=True)
         fetcher.start()
         sender.start()
-        log.info("worker %s connected to %s", self.worker_id, self.connect)
+        log.info("worker %s connected to %s", self.worker_id, self.where)
         while not self.stopping.is_set():
             try:
                 job = self.jobs.get(timeout=0.2)
@@ -236,8 +247,7 @@ class Worker:
                 break
         self.outbox.put(None)
         sender.join(timeout=_SEND_RETRY_STOPPING_S + 10)
-        self.token.undeclare()
-        self.session.close()
+        self.link.close()
         log.info("worker %s stopped after %d evaluations", self.worker_id, self.evaluations)
 
 
@@ -276,17 +286,19 @@ def warm_up() -> None:
 
 def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
                 warm: bool = True, log_level: str = "INFO",
-                zenoh_config: str | None = None) -> None:
+                zenoh_config: str | None = None, worker: type[Worker] = Worker) -> None:
     """Entry point of one worker process (spawned by `plumeforge worker` or `up`)."""
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     die_with_parent()
     if warm:
         warm_up()
-    worker = Worker(connect, prefix, processes=processes, zenoh_config=zenoh_config)
+    keys = Keys(prefix)
+    loop = worker(lambda wid: ZenohLink(connect, keys, wid, zenoh_config), prefix,
+                  processes=processes, where=connect)
 
     def stop(signum: int, frame: Any) -> None:
-        worker.stopping.set()
+        loop.stopping.set()
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
-    worker.run()
+    loop.run()

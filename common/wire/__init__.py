@@ -4,9 +4,11 @@ from common.wire._keys import (
     DEFAULT_ENDPOINT,
     Keys,
     client_config,
+    open_session,
     router_config,
     session_config,
 )
+from common.wire._link import Link, Reply
 from common.wire._messages import (
     MAX_MESSAGE_BYTES,
     PROTOCOL,
@@ -29,11 +31,14 @@ __all__ = [
     "JobItem",
     "JobMessage",
     "Keys",
+    "Link",
+    "Reply",
     "ResultMessage",
     "WireError",
     "client_config",
     "decode",
     "encode",
+    "open_session",
     "router_config",
     "session_config",
 ]

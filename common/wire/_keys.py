@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+import logging
+import time
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_ENDPOINT", "Keys", "client_config", "router_config", "session_config"]
+__all__ = ["DEFAULT_ENDPOINT", "Keys", "client_config", "open_session", "router_config",
+           "session_config"]
+
+log = logging.getLogger("plumeforge.wire")
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -80,6 +85,26 @@ def session_config(text: str, base_file: str | None = None) -> Any:
     for key, value in json.loads(text).items():
         _insert(config, key, value)
     return config
+
+
+def open_session(text: str, base_file: str | None = None, attempts: int | None = None
+                 ) -> Any:
+    """A zenoh session of :func:`session_config`, retried with backoff (0.2 s doubling to
+    4 s) while the router is not up yet: `attempts` times (None: for ever). Raises the
+    last error once it stops trying."""
+    import zenoh
+
+    delay, tried = 0.2, 0
+    while True:
+        try:
+            return zenoh.open(session_config(text, base_file))
+        except zenoh.ZError as err:
+            tried += 1
+            if attempts is not None and tried >= attempts:
+                raise
+            log.warning("zenoh open failed (%s); retrying in %.1f s", err, delay)
+            time.sleep(delay)
+            delay = min(2 * delay, 4.0)
 
 
 def _insert(config: Any, path: str, value: Any) -> None:

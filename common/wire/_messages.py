@@ -55,7 +55,6 @@ class JobMessage(_Message):
     generation: Annotated[int, Field(ge=0)]
     experiment: str  # ExperimentConfig JSON
     items: list[JobItem]
-    noop: bool = False  # dispatch benchmarks: return fitness 0 without evaluating
     # A secret drawn when this attempt is handed to a poller; only that poller's session
     # receives it (a query's reply goes to its querier alone), and its result or release
     # must carry it back. Empty until the job is handed out.

@@ -23,7 +23,8 @@
   of 20 by ±0.02 (standard deviation 0.019 over 12 runs, sessions 5-6);
   40 rounds bring that to about ±0.013.
 - `dispatch_evals_per_s`: no-op evaluations per second through the pull
-  queue alone (jobs of 64 individuals, 2 worker processes): the transport's
+  queue alone (jobs of 64 individuals, 2 processes of :class:`NoopWorker`, which
+  answers fitness 0 without evaluating): the transport's
   capacity.
 
 No figure comes from a crippled stack: :class:`BenchError` is raised when fewer
@@ -45,9 +46,10 @@ from typing import Any
 
 from common.config import ExperimentConfig, load_experiment
 from common.evolution import LocalEvaluator, evolve
-from common.wire import JobItem, JobMessage, ResultMessage
+from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
+from workers import Worker
 
-__all__ = ["BenchError", "bench_service", "service_stack"]
+__all__ = ["BenchError", "NoopWorker", "bench_service", "service_stack"]
 
 
 class BenchError(RuntimeError):
@@ -87,20 +89,30 @@ def _wait_for_workers(coordinator: Any, workers: int, timeout_s: float) -> None:
         time.sleep(0.1)
 
 
+class NoopWorker(Worker):
+    """A worker answering fitness 0 without evaluating: the dispatch benchmark's."""
+
+    def evaluate_item(self, job: JobMessage, item: JobItem) -> ItemResult:
+        return ItemResult(index=item.index, fitness=0.0)
+
+
 @contextlib.contextmanager
-def service_stack(workers: int, join_timeout_s: float = 300.0) -> Iterator[Any]:
+def service_stack(workers: int, join_timeout_s: float = 300.0,
+                  worker: type[Worker] = Worker) -> Iterator[Any]:
     """A coordinator on a temporary SQLite file and `workers` local worker processes
-    connected to it over loopback TCP, all ready; yields the coordinator.
-    BenchError if they have not all joined within `join_timeout_s` seconds."""
-    from services.coordinator import Coordinator
+    (running `worker`) connected to it over loopback TCP, all ready; yields the
+    coordinator. BenchError if they have not all joined within `join_timeout_s` seconds."""
+    from services.coordinator import Coordinator, ZenohTransport
     from services.store import open_store
     from workers import start_worker_processes
 
     with tempfile.TemporaryDirectory() as tmp:
         endpoint = f"tcp/127.0.0.1:{_port()}"
-        coordinator = Coordinator(open_store(Path(tmp) / "bench.db"), listen=endpoint)
+        coordinator = Coordinator(open_store(Path(tmp) / "bench.db"),
+                                  ZenohTransport(listen=endpoint))
         coordinator.start()
-        procs = start_worker_processes(endpoint, workers, log_level="WARNING")
+        procs = start_worker_processes(endpoint, workers, log_level="WARNING", worker=worker,
+                                       warm=worker is Worker)
         try:
             _wait_for_workers(coordinator, workers, join_timeout_s)
             yield coordinator
@@ -142,7 +154,7 @@ def _dispatch_rate(coordinator: Any, n_items: int = 40_000, per_job: int = 64,
         items = [JobItem(index=i, payload={}) for i in range(start, min(n_items,
                                                                      start + per_job))]
         jobs.append(Job(JobMessage(job_id=f"bench.{start}", attempt=1, run_id="bench",
-                                   generation=0, experiment="{}", items=items, noop=True),
+                                   generation=0, experiment="{}", items=items),
                         on_done, 60.0))
     t0 = time.perf_counter()
     coordinator.dispatcher.submit(jobs)
@@ -171,6 +183,7 @@ def bench_service(experiment: str = "g1_stable_corner", generations: int = 8,
             else:
                 service_runs.append(_service_rate(exp, coordinator))
                 local_runs.append(_local_rate(exp, evaluator))
+    with service_stack(2, join_timeout_s, NoopWorker) as coordinator:
         dispatch = _dispatch_rate(coordinator, timeout_s=dispatch_timeout_s)
     ratios = [s / lo for s, lo in zip(service_runs, local_runs, strict=True)]
     local, service = statistics.median(local_runs), statistics.median(service_runs)

@@ -142,7 +142,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         The dashboard and API are served on http://127.0.0.1:8000 (API docs at /docs)
         unless --no-api."""
         from common.config import ConfigError, load_experiment
-        from services.coordinator import Coordinator
+        from common.wire import Keys
+        from services.coordinator import Coordinator, ZenohTransport
         from services.store import open_store
         from workers import start_worker_processes
 
@@ -153,9 +154,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         except ConfigError as err:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
         store = open_store(db)
-        coordinator = Coordinator(store, listen=None if router else zenoh_endpoint,
-                                  connect=router, prefix=prefix, zenoh_config=zenoh_config,
-                                  max_attempts=max_attempts)
+        transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,
+                                   connect=router, config_file=zenoh_config)
+        coordinator = Coordinator(store, transport, max_attempts=max_attempts)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
         endpoint = router or zenoh_endpoint

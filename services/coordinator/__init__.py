@@ -1,8 +1,12 @@
-"""The coordinator: runs, the pull queue over Zenoh, and the store it alone writes."""
+"""The coordinator: runs, the pull queue, its transports, and the store it alone writes."""
 
 from services.coordinator._coordinator import Coordinator, CoordinatorError
 from services.coordinator._dispatcher import Dispatcher, Job, PendingQuery
-from services.coordinator._runloop import JobSizing, RunLoop
+from services.coordinator._inprocess import InProcessLink, InProcessTransport
+from services.coordinator._runloop import JobFailedError, JobSizing, RunLoop
+from services.coordinator._transport import Gate, Transport
+from services.coordinator._zenoh import ZenohTransport
 
-__all__ = ["Coordinator", "CoordinatorError", "Dispatcher", "Job", "JobSizing", "PendingQuery",
-           "RunLoop"]
+__all__ = ["Coordinator", "CoordinatorError", "Dispatcher", "Gate", "InProcessLink",
+           "InProcessTransport", "Job", "JobFailedError", "JobSizing", "PendingQuery", "RunLoop",
+           "Transport", "ZenohTransport"]

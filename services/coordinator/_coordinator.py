@@ -1,4 +1,9 @@
-"""The coordinator: owns runs, the store (its only writer) and the job transport."""
+"""The coordinator: owns runs, the store (its only writer) and the job transport.
+
+The transport is given (composition root: plumeforge/): :class:`ZenohTransport`
+for workers on the network, :class:`InProcessTransport` for workers in this
+process; both feed the same :class:`Gate` and :class:`Dispatcher`.
+"""
 
 from __future__ import annotations
 
@@ -13,10 +18,10 @@ import uuid
 from typing import Any
 
 from common.config import ExperimentConfig
-from common.wire import Hello, Keys
+from common.wire import Hello
 from services.coordinator._dispatcher import Dispatcher
 from services.coordinator._runloop import JobSizing, RunLoop
-from services.coordinator._transport import CoordinatorTransport
+from services.coordinator._transport import Gate, Transport
 from services.store import RunRecord, Store, StoreError, WorkerRecord
 
 __all__ = ["Coordinator", "CoordinatorError"]
@@ -33,12 +38,9 @@ class CoordinatorError(ValueError):
 class Coordinator:
     """Runs many runs at once over one dispatcher; resumes unfinished runs on start."""
 
-    def __init__(self, store: Store, listen: str | None = "tcp/127.0.0.1:7447",
-                 connect: str | None = None, prefix: str = "plumeforge",
-                 lease_s: float = 120.0, hold_s: float = 5.0,
-                 zenoh_config: str | None = None, max_attempts: int = 5) -> None:
+    def __init__(self, store: Store, transport: Transport, lease_s: float = 120.0,
+                 hold_s: float = 5.0, max_attempts: int = 5) -> None:
         self.store = store
-        self.keys = Keys(prefix)
         self.lease_s = lease_s
         self._lock = threading.RLock()
         self._save_lock = threading.Lock()  # taken before self._lock, never after
@@ -50,15 +52,16 @@ class Coordinator:
         self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
         self.dispatcher = Dispatcher(on_event=self._event, max_attempts=max_attempts)
         self.sizing = JobSizing(self.worker_processes)
-        self.transport = CoordinatorTransport(self.dispatcher, self.keys, listen, connect,
-                                              hold_s, on_hello=self._hello,
-                                              on_worker_joined=self._joined,
-                                              on_worker_left=self._left,
-                                              config_file=zenoh_config)
+        self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
+                         on_left=self._left)
+        self.transport = transport
+        transport.open(self.gate)
         self._stop = threading.Event()
         self._flusher = threading.Thread(target=self._flush_workers, name="workers",
                                          daemon=True)
         self._flusher.start()
+        self._reaper = threading.Thread(target=self._reap, name="reaper", daemon=True)
+        self._reaper.start()
         self._evaluations = 0
 
     # -- lifecycle --------------------------------------------------------------------
@@ -95,19 +98,18 @@ class Coordinator:
         self.store.close()
 
     # -- runs -----------------------------------------------------------------------
-    def submit(self, exp: ExperimentConfig, name: str | None = None,
-               noop: bool = False) -> str:
+    def submit(self, exp: ExperimentConfig, name: str | None = None) -> str:
         """Create a run for `exp` and start it; returns its id."""
         run_id = uuid.uuid4().hex[:12]
         now = time.time()
         self.store.create_run(RunRecord(run_id, name or exp.name, exp.model_dump(mode="json"),
                                         exp.seed, "queued", now, now))
-        self._launch(run_id, exp, noop)
+        self._launch(run_id, exp)
         return run_id
 
-    def _launch(self, run_id: str, exp: ExperimentConfig, noop: bool = False) -> None:
+    def _launch(self, run_id: str, exp: ExperimentConfig) -> None:
         loop = RunLoop(run_id, exp, self.store, self.dispatcher, self.sizing, self.lease_s,
-                       noop=noop, on_event=self._event)
+                       on_event=self._event)
         with self._lock:
             self._loops[run_id] = loop
         loop.start()
@@ -231,6 +233,14 @@ class Coordinator:
         return WorkerRecord(worker_id, w["host"], w["processes"], w["joined_at"], w["left_at"],
                             w["evaluations"], w["evaluations"] / max(alive, 1e-9))
 
+    def _reap(self) -> None:
+        """Expire held polls and leases (every 0.1 s), whatever the transport."""
+        while not self._stop.wait(0.1):
+            try:
+                self.dispatcher.reap()
+            except Exception:
+                log.exception("reaper failed")
+
     def _flush_workers(self) -> None:
         while not self._stop.wait(2.0):
             self._flush_workers_once()
@@ -271,7 +281,6 @@ class Coordinator:
         with self._lock:
             workers = {k: dict(v) for k, v in self._workers.items()}
         return {"dispatcher": self.dispatcher.snapshot(), "workers": workers,
-                "bad_messages": self.transport.bad_messages,
-                "results_by_path": self.transport.results_counts()}
+                **self.gate.counts()}
 
 

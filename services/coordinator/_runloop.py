@@ -126,9 +126,8 @@ class RunLoop(threading.Thread):
     """Drives one run to its end, a pause or a cancel."""
 
     def __init__(self, run_id: str, exp: ExperimentConfig, store: Store, dispatcher: Dispatcher,
-                 sizing: JobSizing, lease_s: float = 120.0, noop: bool = False,
-                 on_event: Callable[[str, dict[str, Any]], None] | None = None,
-                 record_best: bool = True) -> None:
+                 sizing: JobSizing, lease_s: float = 120.0,
+                 on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
         super().__init__(name=f"run-{run_id}", daemon=True)
         self.run_id = run_id
         self.exp = exp
@@ -136,8 +135,6 @@ class RunLoop(threading.Thread):
         self.dispatcher = dispatcher
         self.sizing = sizing
         self.lease_s = lease_s
-        self.noop = noop
-        self.record_best = record_best and not noop
         self.on_event = on_event or (lambda kind, data: None)
         self.stop_event = threading.Event()
         self.stop_reason = ""
@@ -174,8 +171,7 @@ class RunLoop(threading.Thread):
     def _run(self) -> None:
         # built by the run's thread: an engine the experiment cannot make fails the run
         engine = self._method = method_of(self.exp)
-        if self.record_best:  # the replay's scenario reads the YAML: once, here
-            assert engine.scenario is not None
+        assert engine.scenario is not None  # the replay's scenario reads the YAML: once, here
         record = self.store.get_run(self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
         generation = record.generations_done
@@ -193,9 +189,9 @@ class RunLoop(threading.Thread):
             batch = self._next_batch(engine, state, generation)
             if batch is not None:  # later batches' job rows go with the previous commit
                 committer.submit(self.store.upsert_jobs, batch.records("queued"))
-                if self.record_best:  # load the replay's kernels while the workers work
-                    committer.submit(best_trajectory, self._method, self.run_id, generation,
-                                     batch.payloads[0])
+                # load the replay's kernels while the workers work
+                committer.submit(best_trajectory, self._method, self.run_id, generation,
+                                 batch.payloads[0])
             try:
                 while batch is not None:
                     results = self._collect(batch)
@@ -243,8 +239,7 @@ class RunLoop(threading.Thread):
             at += size
             message = JobMessage(job_id=f"{self.run_id}.{generation}.{k}."
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
-                                 generation=generation, experiment=self._exp_json, items=items,
-                                 noop=self.noop)
+                                 generation=generation, experiment=self._exp_json, items=items)
             jobs.append(Job(message, collector.add, self.lease_s, self._method.fitness_range(),
                             collector.fail))
         return _Batch(generation, payloads, jobs, collector, t0)
@@ -266,10 +261,8 @@ class RunLoop(threading.Thread):
         individuals = [IndividualRecord(self.run_id, generation, i, payloads[i],
                                         results[i].fitness, list(results[i].metrics))
                        for i in range(len(payloads))]
-        trajectories = []
-        if self.record_best:
-            best, _ = engine.best(state)
-            trajectories.append(best_trajectory(self._method, self.run_id, generation, best))
+        best, _ = engine.best(state)
+        trajectories = [best_trajectory(self._method, self.run_id, generation, best)]
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
@@ -288,14 +281,11 @@ class RunLoop(threading.Thread):
         self.on_event("run_status", {"run_id": self.run_id, "status": status})
 
     def _finish(self, engine: Method, state: Any) -> None:
-        if not self.noop:
-            payloads, f = engine.population(state)
-            summary, trajectories = validate_best(self._method, self.run_id,
-                                                  engine.generation(state) - 1,
-                                                  payloads[int(np.argmin(f))])
-            self.store.add_validation(ValidationRecord(self.run_id, engine.generation(state) - 1,
-                                                       summary, time.time()))
-            self.store.add_trajectories(trajectories)
+        best, _ = engine.best(state)
+        generation = engine.generation(state) - 1
+        summary, trajectories = validate_best(self._method, self.run_id, generation, best)
+        self.store.add_validation(ValidationRecord(self.run_id, generation, summary, time.time()))
+        self.store.add_trajectories(trajectories)
         self.store.set_run_status(self.run_id, "finished")
         self.on_event("run_status", {"run_id": self.run_id, "status": "finished"})
 

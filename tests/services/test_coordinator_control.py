@@ -1,4 +1,5 @@
-"""Pause, resume and cancel on a live coordinator (in this process) with a real worker."""
+"""Pause, resume and cancel on a live coordinator with a worker, both in this process (the
+in-process transport: the Zenoh path of the same controls is tests/api/test_runs.py's)."""
 
 from __future__ import annotations
 
@@ -11,22 +12,17 @@ from typing import Any
 import pytest
 
 from common.config import load_experiment
+from plumeforge.local import local_coordinator
 from services.coordinator import Coordinator, CoordinatorError
 from services.store import open_store
-from tests.services.procs import free_port, local_reference, spawn, stop, wait_for, write_experiment
+from tests.services.procs import local_reference, wait_for, write_experiment
 
 
 @pytest.fixture
 def live(tmp_path: Path) -> Iterator[Coordinator]:
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    coordinator = Coordinator(open_store(tmp_path / "c.db"), listen=endpoint)
-    worker = spawn("worker", "--connect", endpoint, "--processes", "1", log=tmp_path / "w")
-    try:
+    with local_coordinator(open_store(tmp_path / "c.db"), workers=1) as coordinator:
         wait_for(lambda: coordinator.worker_processes() == 1, 300, "the worker")
         yield coordinator
-    finally:
-        stop(worker)
-        coordinator.close()
 
 
 def test_pause_then_resume_ends_identical(tmp_path: Path, live: Coordinator) -> None:

@@ -10,7 +10,7 @@ import zenoh
 
 from common.wire import Keys, ResultMessage, router_config, session_config
 from tests.services.procs import free_port
-from workers import Worker
+from workers import Worker, ZenohLink
 
 
 def _result(job_id: str) -> ResultMessage:
@@ -35,7 +35,7 @@ def test_a_refused_result_is_not_resent_and_an_accepted_one_ends_its_retries() -
     with zenoh.open(session_config(router_config(endpoint))) as router:
         queryable = router.declare_queryable(keys.result, zenoh.handlers.Callback(
             on_result, indirect=False))
-        worker = Worker(endpoint, worker_id="w-1")
+        worker = Worker(lambda wid: ZenohLink(endpoint, keys, wid), worker_id="w-1")
         try:
             sender = threading.Thread(target=worker._send_loop, daemon=True)
             sender.start()
@@ -47,8 +47,7 @@ def test_a_refused_result_is_not_resent_and_an_accepted_one_ends_its_retries() -
             time.sleep(1.0)  # a resend would come 0.5 s after the refusal
         finally:
             worker.stopping.set()
-            worker.token.undeclare()
-            worker.session.close()
+            worker.link.close()
             queryable.undeclare()
     assert not alive
     assert queries == ["refused.1", "accepted.1", "refused.2"]
