@@ -125,7 +125,8 @@ class Coordinator:
             raise CoordinatorError(f"unknown run {run_id!r}") from None
 
     def pause(self, run_id: str) -> None:
-        """Stop after the generation in progress; resume() continues from there."""
+        """Stop the run now (the generation being evaluated is dropped unless all its results
+        are in); resume() continues from the last committed generation, with the same seeds."""
         if self.run(run_id).status not in ("queued", "running"):
             raise CoordinatorError(f"run {run_id} is {self.run(run_id).status}, not running")
         loop = self._loop(run_id)

@@ -94,11 +94,16 @@ class _Collector:
             self.failure = self.failure or why
             self.cond.notify_all()
 
+    def wake(self) -> None:
+        """Make :meth:`wait` look at its stop event now (the run is stopping)."""
+        with self.cond:
+            self.cond.notify_all()
+
     def wait(self, stop: threading.Event) -> bool:
         """Until every index is in (True) or the run stops (False); raises JobFailedError."""
         with self.cond:
             while len(self.results) < self.n and not stop.is_set() and not self.failure:
-                self.cond.wait(0.2)
+                self.cond.wait(1.0)  # woken by results, failures and stops
             if self.failure:
                 raise JobFailedError(self.failure)
             return len(self.results) == self.n
@@ -139,16 +144,21 @@ class RunLoop(threading.Thread):
         self.stop_event = threading.Event()
         self.stop_reason = ""
         self._job_ids: set[str] = set()
+        self._collector: _Collector | None = None  # the batch being evaluated
         self._writer: ThreadPoolExecutor
         self._method: Method  # built by the run's own thread (run())
         self._exp_json = exp.model_dump_json()
 
     def stop(self, reason: str) -> None:
-        """Ask the loop to stop after (pause) or instead of (cancel) this generation."""
+        """Ask the loop to stop: the generation being evaluated is dropped unless all its
+        results are in (a resume evaluates it again); a cancel also withdraws its jobs."""
         self.stop_reason = reason
         self.stop_event.set()
         if reason == "cancelled":
             self.dispatcher.cancel(set(self._job_ids))
+        collector = self._collector
+        if collector is not None:
+            collector.wake()
 
     # -- the loop -------------------------------------------------------------------
     def run(self) -> None:
@@ -222,7 +232,7 @@ class RunLoop(threading.Thread):
             return None
         t0 = time.time()
         batch = self._jobs(engine.ask(state), generation, t0)
-        self._job_ids = batch.job_ids
+        self._job_ids, self._collector = batch.job_ids, batch.collector
         self.dispatcher.submit(batch.jobs)
         return batch
 
