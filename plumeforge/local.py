@@ -10,24 +10,55 @@ workers never import each other.
 
 from __future__ import annotations
 
+import multiprocessing
 import threading
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any
 
+from common.controllers import EvaluationOutcome
+from common.evolution import evaluate_payload
+from common.wire import ItemResult, JobMessage
 from services.coordinator import Coordinator, InProcessTransport
 from services.store import MemoryStore, Store
-from workers import Worker
+from workers import Worker, warm_up
 
-__all__ = ["LocalWorkers", "local_coordinator"]
+__all__ = ["LocalWorkers", "PoolWorker", "local_coordinator"]
+
+
+def _evaluate(exp_json: str, generation: int,
+              items: list[tuple[int, dict[str, Any]]]) -> list[EvaluationOutcome]:
+    """A job's individuals, evaluated in a pool process."""
+    return [evaluate_payload(exp_json, generation, index, payload) for index, payload in items]
+
+
+class PoolWorker(Worker):
+    """A worker thread whose jobs are evaluated, whole, in a process of `pool`."""
+
+    def __init__(self, *args: Any, pool: ProcessPoolExecutor, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.pool = pool
+
+    def evaluate_items(self, job: JobMessage) -> list[ItemResult]:
+        outcomes = self.pool.submit(_evaluate, job.experiment, job.generation,
+                                    [(item.index, item.payload) for item in job.items]).result()
+        return [ItemResult(index=item.index, fitness=o.fitness, metrics=o.metrics)
+                for item, o in zip(job.items, outcomes, strict=True)]
 
 
 class LocalWorkers:
-    """`n` workers as threads on `transport` (ids ``local-0`` ...); a context manager."""
+    """`n` workers as threads on `transport` (ids ``local-0`` ...), evaluating in a pool of
+    `processes` spawned processes when given; a context manager."""
 
     def __init__(self, transport: InProcessTransport, n: int, worker: type[Worker] = Worker,
-                 **options: Any) -> None:
+                 processes: int = 0, **options: Any) -> None:
         self.transport = transport
+        self.pool = None
+        if processes:
+            self.pool = ProcessPoolExecutor(processes, multiprocessing.get_context("spawn"),
+                                            initializer=warm_up)
+            worker, options = PoolWorker, {**options, "pool": self.pool}
         self.workers = [worker(transport.link, transport.keys.prefix, worker_id=f"local-{k}",
                                processes=n, where="in-process", **options) for k in range(n)]
         self._threads = [threading.Thread(target=w.run, name=w.worker_id, daemon=True)
@@ -48,16 +79,19 @@ class LocalWorkers:
             getattr(w.link, "wake", lambda: None)()
         for t in self._threads:
             t.join(timeout)
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
 
 
 @contextmanager
-def local_coordinator(store: Store | None = None, workers: int = 0,
+def local_coordinator(store: Store | None = None, workers: int = 0, processes: int = 0,
                       **options: Any) -> Iterator[Coordinator]:
     """A coordinator on an in-process transport (a memory store unless given) with
-    `workers` local workers; closed, workers first, at the end."""
+    `workers` local workers (evaluating in `processes` pool processes when given);
+    closed, workers first, at the end."""
     transport = InProcessTransport()
     coordinator = Coordinator(store or MemoryStore(), transport, **options)
-    pool = LocalWorkers(transport, workers) if workers else None
+    pool = LocalWorkers(transport, workers, processes=processes) if workers else None
     try:
         yield coordinator
     finally:

@@ -195,12 +195,14 @@ class Worker:
         outcome = evaluate_payload(job.experiment, job.generation, item.index, item.payload)
         return ItemResult(index=item.index, fitness=outcome.fitness, metrics=outcome.metrics)
 
+    def evaluate_items(self, job: JobMessage) -> list[ItemResult]:
+        """Every individual of the job, in its order (one at a time, here, by default)."""
+        return [self.evaluate_item(job, item) for item in job.items]
+
     def evaluate(self, job: JobMessage) -> ResultMessage:
         t0 = time.perf_counter()
-        results = []
         try:
-            for item in job.items:
-                results.append(self.evaluate_item(job, item))
+            results = self.evaluate_items(job)
         except Exception as exc:  # a bad job: give it back with the reason
             log.exception("job %s failed", job.job_id)
             return ResultMessage(job_id=job.job_id, attempt=job.attempt,

@@ -112,15 +112,16 @@ def validate_controller(
 
 def evolve(
     experiment: Annotated[str, typer.Argument(help="experiment YAML or bundled name")],
-    local: Annotated[bool, typer.Option("--local", help="evaluate in-process / local pool")]
+    local: Annotated[bool, typer.Option("--local", help="run here: the service's run loop with "
+                                        "in-process workers")]
     = False,
-    processes: Annotated[int, typer.Option("--processes", min=0,
-                                           help="worker processes (0: all cores)")] = 0,
+    processes: Annotated[int, typer.Option("--processes", min=0, max=1024,
+                                           help="local workers (0: one per core)")] = 0,
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
     save: Annotated[Path | None, typer.Option("--save", help="write the best controller")]
     = None,
 ) -> None:
-    """Evolve a controller (GSynGP or standard GP) and validate the best."""
+    """Evolve an experiment (any method: GP, GPI, EI, IDB) and validate the best."""
     from plumeforge.cli._evolve_local import run_local
 
     if not local:

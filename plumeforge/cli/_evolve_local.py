@@ -1,10 +1,19 @@
-"""`plumeforge evolve EXPERIMENT --local`: evolution with a rich progress bar."""
+"""`plumeforge evolve EXPERIMENT --local`: the service's run loop in this process.
+
+The run goes through the same coordinator, run loop and workers as under
+`plumeforge up` (plumeforge.local: an in-process transport, a memory store,
+worker threads evaluating in a spawned process pool), so a local run and a
+service run of one experiment give the same numbers by construction; a rich
+progress bar follows the committed generations.
+"""
 
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -13,67 +22,79 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 __all__ = ["run_local"]
 
 
+def _history(store: Any, run_id: str) -> list[dict[str, Any]]:
+    """Each committed generation's statistics, as `evolve --json` has always printed them."""
+    keys = ("generation", "best_fitness", "mean_fitness", "median_fitness", "mean_size",
+            "best_size", "evaluations", "seconds")
+    return [{**{k: getattr(g, k) for k in keys}, "diversity": g.extra.get("diversity")}
+            for g in store.list_generations(run_id)]
+
+
 def run_local(experiment: str, processes: int | None, as_json: bool, save: Path | None) -> None:
-    """Evolve, print the best individual (trees simplified), validate it.
+    """Evolve, print the best individual (trees without introns) and its validation.
 
     `save` writes what the method saves: a controller file for GP/GPI runs, a
     best-parameters JSON file (docs/infotaxis.md) for EI/IDB runs.
     """
     from common.config import ConfigError, load_experiment
-    from common.controllers import validate
-    from common.evolution import (
-        LocalEvaluator,
-        evolve,
-        method_of,
-        payload_sha256,
-        population_sha256,
-    )
+    from common.evolution import method_of, payload_sha256, population_sha256
+    from plumeforge.local import local_coordinator
 
     try:
         exp = load_experiment(experiment)
         method = method_of(exp)
-        scenario = method.scenario
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err), param_hint="EXPERIMENT") from None
+    workers = max(1, processes or os.cpu_count() or 1)
     console = Console(stderr=True)
     t0 = time.perf_counter()
-    with LocalEvaluator(exp, processes) as evaluator, Progress(
+    # one worker per process; one alone evaluates in this process (no pool to start)
+    pool = workers if workers > 1 else 0
+    with local_coordinator(workers=workers, processes=pool) as coordinator, Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
         TextColumn("best {task.fields[best]}  mean size {task.fields[size]}"),
         TimeElapsedColumn(), console=console, transient=False,
     ) as progress:
-        task = progress.add_task(f"{exp.name} ({evaluator.processes} proc)",
-                                 total=exp.generations, best="-", size="-")
-
-        def tick(stats):  # type: ignore[no-untyped-def]
-            progress.update(task, advance=1, best=f"{stats.best_fitness:.4f}",
-                            size=f"{stats.mean_size:.1f}")
-
-        result = evolve(exp, evaluator, tick)
-    evolve_s = time.perf_counter() - t0
-    engine = result.engine
-    size = engine.size(result.best)
-    typer.echo(f"best fitness {result.best_fitness:.6f} ({engine.headline(result.best)}), "
-               f"{evolve_s:.1f} s")
-    typer.echo(engine.describe(engine.simplified(result.best)))
-    v = validate(engine.controller(result.best), scenario, exp.validation_instances)
-    summary = v.summary()
+        task = progress.add_task(f"{exp.name} ({workers} workers)", total=exp.generations,
+                                 best="-", size="-")
+        events = coordinator.subscribe()
+        run_id = coordinator.submit(exp)
+        while coordinator.busy():
+            try:
+                kind, data = events.get(timeout=0.2)
+            except Exception:  # queue.Empty
+                continue
+            if kind == "generation" and data["run_id"] == run_id:
+                progress.update(task, completed=data["generation"] + 1,
+                                best=f"{data['best_fitness']:.4f}",
+                                size=f"{data['mean_size']:.1f}")
+        run = coordinator.wait(run_id)
+        evolve_s = time.perf_counter() - t0
+        store = coordinator.store
+        if run.status != "finished" or run.engine_state is None:
+            typer.echo(f"run {run.status}: {run.message}", err=True)
+            raise typer.Exit(1)
+        state = method.loads(run.engine_state)
+        best, best_fitness = method.best(state)
+        summary = store.list_validations(run_id)[-1].summary
+        history = _history(store, run_id)
+        population = population_sha256(method, state)
+    typer.echo(f"best fitness {best_fitness:.6f} ({method.headline(best)}), {evolve_s:.1f} s")
+    typer.echo(method.describe(method.simplified(best)))
     typer.echo(f"validation on {exp.validation_instances} instances of {exp.environment}/"
                f"{exp.start}: success {summary['success_rate']:.1%}, median duration "
                f"{summary['median_duration_s']} s")
-    sha = payload_sha256(result.best)
+    sha = payload_sha256(best)
     if save is not None:
-        engine.save(save, result.best, result.best_fitness, summary["success_rate"],
-                    f"sha256 {sha}")
+        method.save(save, best, best_fitness, summary["success_rate"], f"sha256 {sha}")
         typer.echo(f"wrote {save}")
     if as_json:
         typer.echo(json.dumps({
-            "experiment": exp.name, "best_fitness": result.best_fitness,
+            "experiment": exp.name, "best_fitness": best_fitness,
             "validation_success_rate": summary["success_rate"],
             "validation_median_duration_s": summary["median_duration_s"],
-            "method": exp.method, "best": engine.describe(result.best),
-            "best_size": size, "genome_sha256": sha,
-            "population_sha256": population_sha256(result.engine, result.state),
-            "generations": exp.generations, "seconds": round(evolve_s, 2),
-            "history": [s.to_dict() for s in result.history],
+            "method": exp.method, "best": method.describe(best),
+            "best_size": method.size(best), "genome_sha256": sha,
+            "population_sha256": population, "generations": exp.generations,
+            "seconds": round(evolve_s, 2), "history": history,
         }))
