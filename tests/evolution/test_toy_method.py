@@ -64,3 +64,29 @@ def test_its_view_save_and_parse(tmp_path: Path) -> None:
         method.parse("nope")
     method.save(tmp_path / "best.json", {"name": "alg_6_2"}, 0.5, 1.0, "test")
     assert '"name": "alg_6_2"' in (tmp_path / "best.json").read_text()
+
+
+def test_the_service_runs_it_and_the_api_shows_its_view() -> None:
+    from fastapi.testclient import TestClient
+
+    from plumeforge.local import local_coordinator
+    from services.api import Settings, create_app
+
+    exp = ExperimentConfig.model_validate(SMALL)
+    with LocalEvaluator(exp, 1) as evaluator:
+        local = evolve(exp, evaluator)
+    with local_coordinator(workers=1) as coordinator, TestClient(
+            create_app(Settings(), coordinator)) as client:
+        posted = client.post("/api/runs", json=SMALL)
+        assert posted.status_code == 201, posted.text
+        assert posted.json()["method"] == method_class(exp).view(exp)
+        run = coordinator.wait(posted.json()["run_id"], timeout=120)
+        assert run.status == "finished", run.message
+        method = method_of(exp)
+        state = method.loads(run.engine_state or b"")
+        # the service's run loop and the local loop give the same population
+        assert population_sha256(method, state) == population_sha256(local.engine, local.state)
+        best = client.get(f"/api/runs/{run.run_id}/best").json()
+        assert best["code"] == best["code_simplified"] == local.best["name"]
+        (validation,) = client.get(f"/api/runs/{run.run_id}/validations").json()["stored"]
+        assert 0 <= validation["success_rate"] <= 1
