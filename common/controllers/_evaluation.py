@@ -110,6 +110,11 @@ class ValidationResult:
                 "mean_duration_s": float(d.mean()) if d.size else None,
                 "diversity_m": self.diversity_m}
 
+    def record(self) -> dict[str, Any]:
+        """What is kept of a validation (run loop, API): the summary, every duration and
+        every episode's metrics."""
+        return {**self.summary(), "durations_s": self.durations_s, "episodes": self.episodes}
+
 
 def validate(ctl: CompiledController, scenario: Scenario, instances: int = 30,
              keep_trajectories: bool = False) -> ValidationResult:

@@ -22,7 +22,6 @@ UrlOpt = Annotated[str, typer.Option("--url", envvar="PLUMEFORGE_URL",
 TokenOpt = Annotated[str | None, typer.Option("--token", envvar="PLUMEFORGE_API_TOKEN",
                                               help="Bearer token for changes")]
 DEFAULT_URL = "http://127.0.0.1:8000"
-FINISHED = ("finished", "cancelled", "failed")
 
 
 def _client(url: str, token: str | None) -> Any:
@@ -95,6 +94,8 @@ def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
     """A progress bar over the run's generations until it ends; returns the final run."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+    from services.store import FINISHED_STATUSES
+
     run_id, total = run["run_id"], run["generations"]
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TextColumn("{task.fields[info]}")) as bar:
@@ -104,13 +105,13 @@ def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
             if kind == "open":  # subscribed: whatever happened before is in the run now
                 run = _call(url, token, "GET", f"/api/runs/{run_id}")
                 bar.update(task, completed=run["generations_done"])
-                if run["status"] in FINISHED:
+                if run["status"] in FINISHED_STATUSES:
                     break
             elif kind == "generation":
                 rate = data["evaluations"] / max(data["seconds"], 1e-9)
                 bar.update(task, completed=data["generation"] + 1,
                            info=f"best {data['best_fitness']:.4f}, {rate:,.0f} evaluations/s")
-            elif kind == "run_status" and data["status"] in FINISHED:
+            elif kind == "run_status" and data["status"] in FINISHED_STATUSES:
                 break
     return run
 

@@ -24,7 +24,9 @@ from common.evolution import Method, method_of
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.coordinator import Coordinator, CoordinatorError
 from services.store import (
+    FINISHED_STATUSES,
     RUN_STATUSES,
+    TRAJECTORY_KINDS,
     GenerationRecord,
     IndividualRecord,
     RunRecord,
@@ -32,9 +34,7 @@ from services.store import (
     TrajectoryRecord,
 )
 
-__all__ = ["FINISHED", "RunService"]
-
-FINISHED = ("finished", "cancelled", "failed")
+__all__ = ["RunService"]
 
 
 class RunService:
@@ -118,9 +118,10 @@ class RunService:
 
     def delete_run(self, run_id: str) -> None:
         run = self.get_run(run_id)
-        if run.status not in FINISHED:
-            raise ConflictError(f"run {run_id} is {run.status}; only {', '.join(FINISHED)} runs "
-                           "can be deleted (cancel it first)", ["path", "run_id"], run.status)
+        if run.status not in FINISHED_STATUSES:
+            over = ", ".join(FINISHED_STATUSES)
+            raise ConflictError(f"run {run_id} is {run.status}; only {over} runs can be deleted "
+                                "(cancel it first)", ["path", "run_id"], run.status)
         with self._lock:
             self._engines.pop(run_id, None)
         try:
@@ -182,8 +183,9 @@ class RunService:
     def trajectories(self, run_id: str, generation: int | None = None,
                      kind: str | None = None) -> list[TrajectoryRecord]:
         self.get_run(run_id)
-        if kind is not None and kind not in ("best", "validation"):
-            raise InvalidError("unknown kind; allowed: best, validation", ["query", "kind"], kind)
+        if kind is not None and kind not in TRAJECTORY_KINDS:
+            raise InvalidError(f"unknown kind; allowed: {', '.join(TRAJECTORY_KINDS)}",
+                               ["query", "kind"], kind)
         return self.store.list_trajectories(run_id, generation, kind)
 
     def trajectory(self, run_id: str, kind: str, generation: int,

@@ -67,8 +67,7 @@ class ValidationService:
     def _work(self, job: dict[str, Any], ctl: Any, method: Method) -> None:
         try:
             result = validate(ctl, method.scenario, job["instances"])
-            out: dict[str, Any] = {**result.summary(), "durations_s": result.durations_s,
-                                   "episodes": result.episodes}
+            out = result.record()
             status = "finished"
         except Exception as err:  # reported on the job, not lost in a thread
             out, status = {}, "failed"

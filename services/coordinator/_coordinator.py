@@ -22,7 +22,7 @@ from common.wire import Hello
 from services.coordinator._dispatcher import Dispatcher
 from services.coordinator._runloop import JobSizing, RunLoop
 from services.coordinator._transport import Gate, Transport
-from services.store import RunRecord, Store, StoreError, WorkerRecord
+from services.store import FINISHED_STATUSES, RunRecord, Store, StoreError, WorkerRecord
 
 __all__ = ["Coordinator", "CoordinatorError"]
 
@@ -145,7 +145,7 @@ class Coordinator:
 
     def cancel(self, run_id: str) -> None:
         run = self.run(run_id)
-        if run.status in ("finished", "cancelled", "failed"):
+        if run.status in FINISHED_STATUSES:
             raise CoordinatorError(f"run {run_id} is already {run.status}")
         loop = self._loop(run_id)
         if loop is not None and loop.is_alive():

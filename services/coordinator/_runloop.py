@@ -337,8 +337,7 @@ def validate_best(method: Method, run_id: str, generation: int,
     """Validation of the final best on the scenario's instances, with trajectories."""
     result = validate(method.controller(payload), method.scenario,
                       method.exp.validation_instances, keep_trajectories=True)
-    summary = {**result.summary(), "durations_s": result.durations_s,
-               "episodes": result.episodes}
+    summary = result.record()
     records = [_trajectory_record(run_id, generation, "validation", k, t,
                                   {"instance_seed": k, **result.episodes[k]})
                for k, t in enumerate(result.trajectories or [])]

@@ -6,14 +6,19 @@ opens a store for writing (see docs/service.md, "One writer").
 """
 
 from services.store._interface import (
+    FINISHED_STATUSES,
+    JOB_STATES,
     RUN_STATUSES,
+    TRAJECTORY_KINDS,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
+    JobState,
     RunRecord,
     RunStatus,
     Store,
     StoreError,
+    TrajectoryKind,
     TrajectoryRecord,
     ValidationRecord,
     WorkerRecord,
@@ -23,16 +28,21 @@ from services.store._open import open_store, store_url
 from services.store._sqlalchemy import SQLAlchemyStore
 
 __all__ = [
+    "FINISHED_STATUSES",
+    "JOB_STATES",
     "RUN_STATUSES",
+    "TRAJECTORY_KINDS",
     "GenerationRecord",
     "IndividualRecord",
     "JobRecord",
+    "JobState",
     "MemoryStore",
     "RunRecord",
     "RunStatus",
     "SQLAlchemyStore",
     "Store",
     "StoreError",
+    "TrajectoryKind",
     "TrajectoryRecord",
     "ValidationRecord",
     "WorkerRecord",

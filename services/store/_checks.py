@@ -7,7 +7,9 @@ from collections.abc import Callable, Iterable
 from typing import TypeVar
 
 from services.store._interface import (
+    JOB_STATES,
     RUN_STATUSES,
+    TRAJECTORY_KINDS,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -22,8 +24,6 @@ __all__ = ["check_generation_batch", "check_jobs", "check_status", "check_trajec
 K = TypeVar("K")
 V = TypeVar("V")
 
-_TRAJECTORY_KINDS = ("best", "validation")
-_JOB_STATES = ("queued", "running", "done", "requeued", "cancelled")
 
 
 def check_status(status: str) -> RunStatus:
@@ -36,7 +36,7 @@ def check_status(status: str) -> RunStatus:
 def check_trajectories(trajectories: Iterable[TrajectoryRecord]) -> None:
     """Every trajectory has a known kind and a 3-axis shape (steps, robots, channels)."""
     for t in trajectories:
-        if t.kind not in _TRAJECTORY_KINDS:
+        if t.kind not in TRAJECTORY_KINDS:
             raise StoreError(f"trajectory kind {t.kind!r} is not one of best, validation")
         if len(t.shape) != 3:
             raise StoreError(f"trajectory shape {t.shape!r} must be (steps, robots, channels)")
@@ -45,9 +45,9 @@ def check_trajectories(trajectories: Iterable[TrajectoryRecord]) -> None:
 def check_jobs(jobs: Iterable[JobRecord]) -> None:
     """Every job state is one the coordinator knows."""
     for j in jobs:
-        if j.state not in _JOB_STATES:
+        if j.state not in JOB_STATES:
             raise StoreError(f"job {j.job_id}: state {j.state!r} is not one of "
-                             f"{', '.join(_JOB_STATES)}")
+                             f"{', '.join(JOB_STATES)}")
 
 
 def check_generation_batch(generation: GenerationRecord, individuals: list[IndividualRecord],

@@ -14,25 +14,34 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 __all__ = [
+    "FINISHED_STATUSES",
+    "JOB_STATES",
     "RUN_STATUSES",
+    "TRAJECTORY_KINDS",
     "GenerationRecord",
     "IndividualRecord",
     "JobRecord",
+    "JobState",
     "RunRecord",
     "RunStatus",
     "Store",
     "StoreError",
+    "TrajectoryKind",
     "TrajectoryRecord",
     "ValidationRecord",
     "WorkerRecord",
 ]
 
 RunStatus = Literal["queued", "running", "paused", "cancelled", "finished", "failed"]
-RUN_STATUSES: tuple[RunStatus, ...] = ("queued", "running", "paused", "cancelled", "finished",
-                                       "failed")
+RUN_STATUSES: tuple[RunStatus, ...] = get_args(RunStatus)
+FINISHED_STATUSES: tuple[RunStatus, ...] = ("finished", "cancelled", "failed")  # a run that is over
+JobState = Literal["queued", "running", "done", "requeued", "cancelled"]
+JOB_STATES: tuple[JobState, ...] = get_args(JobState)
+TrajectoryKind = Literal["best", "validation"]
+TRAJECTORY_KINDS: tuple[TrajectoryKind, ...] = get_args(TrajectoryKind)
 
 
 class StoreError(RuntimeError):
@@ -85,7 +94,7 @@ class JobRecord:
     run_id: str
     generation: int
     attempt: int
-    state: Literal["queued", "running", "done", "requeued", "cancelled"]
+    state: JobState
     worker_id: str | None
     lease_deadline: float | None  # unix seconds
     indices: list[int]
@@ -107,7 +116,7 @@ class WorkerRecord:
 class TrajectoryRecord:
     run_id: str
     generation: int
-    kind: Literal["best", "validation"]
+    kind: TrajectoryKind
     index: int  # validation instance, or 0 for the generation's best
     data: bytes  # zlib-compressed float32 [steps, robots, 3] (x, y, sensing)
     shape: tuple[int, int, int]
