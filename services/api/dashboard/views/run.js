@@ -1,0 +1,164 @@
+// #/runs/RUN: the run, live: its stats, the four charts per generation, the best individual
+// so far, the trajectory replay (replay-panel.js) and the validation results. Whatever
+// depends on the run's method comes from the run's `method`, the method's own view.
+import { api, liveWorkers } from "../api.js";
+import { LineChart } from "../chart.js";
+import { controlButtons } from "../controls.js";
+import { el, num, pct, rate, statusBadge } from "../dom.js";
+import { trajectoryPanel } from "./replay-panel.js";
+
+export async function runView(ctx, runId) {
+  const view = ctx.view;
+  let run = await api(`/api/runs/${runId}`);
+  const exp = run.experiment;
+  const method = run.method; // {title, individual, size_unit, fitness_label, code_views, ...}
+  const gens = await api(`/api/runs/${runId}/generations`);
+  const env = await api(`/api/environments/${exp.environment}`);
+
+  const head = el("div");
+  const stats = el("dl", { class: "stats" });
+  const charts = {
+    fitness: el("canvas", { class: "chart", id: "chart-fitness" }),
+    size: el("canvas", { class: "chart", id: "chart-size" }),
+    diversity: el("canvas", { class: "chart", id: "chart-diversity" }),
+    rate: el("canvas", { class: "chart", id: "chart-rate" }),
+  };
+  const c = {
+    fitness: ctx.keep(new LineChart(charts.fitness, { xLabel: "generation",
+      yLabel: method.fitness_label, integerX: true,
+      series: [{ name: "best" }, { name: "mean" }, { name: "median" }] })),
+    size: ctx.keep(new LineChart(charts.size, { xLabel: "generation", yLabel: method.size_unit,
+      integerX: true, yMin: 0, series: [{ name: "mean" }, { name: "best individual" }] })),
+    diversity: ctx.keep(new LineChart(charts.diversity, { xLabel: "generation",
+      yLabel: "distinct genotypes (fraction)", integerX: true, yMin: 0, yMax: 1,
+      series: [{ name: "diversity" }] })),
+    rate: ctx.keep(new LineChart(charts.rate, { xLabel: "generation",
+      yLabel: "evaluations per second (1/s)", integerX: true, yMin: 0,
+      series: [{ name: "evaluations/s" }] })),
+  };
+  const codeBox = el("pre", { class: "code", id: "best-code" }, "no generation yet");
+  const codeInfo = el("p", { class: "muted", id: "best-info" });
+  // the text forms the method has (trees: simplified and plain); the first is shown first
+  let codeMode = method.code_views[0];
+  let best = null;
+  const tabs = el("div", { class: "tabs" },
+    ...method.code_views.map((m) => el("button", { "data-mode": m,
+      "aria-pressed": String(m === codeMode),
+      onclick: () => { codeMode = m; showCode(); } }, m)));
+  const validationBox = el("div", { id: "validations" });
+  const trajectories = trajectoryPanel(ctx, runId, exp, env);
+
+  view.append(head, stats,
+    el("section", { class: "grid" },
+      ...Object.entries(charts).map(([k, cv]) => el("div", { class: "card" },
+        el("h2", {}, { fitness: "Fitness", size: "Size", diversity: "Diversity",
+                       rate: "Throughput" }[k]), cv))),
+    el("section", { class: "card", style: "margin-top:1rem" },
+      el("h2", {}, `Best ${method.individual} so far`), codeInfo,
+      method.code_views.length > 1 ? tabs : null, codeBox,
+      el("p", {}, el("a", { href: `#/runs/${runId}/editor`, id: "edit-link" },
+                     "Edit its parameters and validate →"))),
+    el("section", { class: "card" }, el("h2", {}, "Trajectory replay"),
+      el("label", { class: "field" }, "trajectory", trajectories.select), trajectories.box),
+    el("section", { class: "card" }, el("h2", {}, "Validation"), validationBox));
+
+  let workers = await liveWorkers(); // re-read on worker events only
+  function renderHead() {
+    const last = gens[gens.length - 1];
+    head.replaceChildren(el("h1", {}, `${run.name} `, statusBadge(run.status)),
+      el("p", { class: "muted" }, `${method.title} · `
+        + `${exp.environment} / ${exp.start} · ${exp.robots} robot(s) · ${exp.fitness} × `
+        + `${exp.evaluations} evaluations · population ${exp.population} · seed ${run.seed}`
+        + ` · run ${run.run_id}`),
+      controlButtons(run, refreshRun));
+    stats.replaceChildren(
+      ...[["generation", `${run.generations_done} / ${run.generations}`, "generation"],
+          ["best fitness", num(run.best_fitness), "best"],
+          ["evaluations/s (last generation)", last ? num(rate(last), 0) : "—", "rate"],
+          ["live workers", String(workers), "workers"],
+          ["message", run.message || "—", "message"]].map(([k, v, id]) =>
+        el("div", {}, el("dt", {}, k), el("dd", { "data-stat": id }, v))));
+  }
+  async function refreshRun() {
+    run = await api(`/api/runs/${runId}`);
+    if (ctx.alive) renderHead();
+  }
+  function drawCharts() {
+    const gx = (f) => gens.map((g) => [g.generation, f(g)]);
+    c.fitness.setData([gx((g) => g.best_fitness), gx((g) => g.mean_fitness),
+                       gx((g) => g.median_fitness)]);
+    c.size.setData([gx((g) => g.mean_size), gx((g) => g.best_size)]);
+    c.diversity.setData([gx((g) => g.extra?.diversity ?? null)]);
+    c.rate.setData([gx(rate)]);
+    view.dataset.generations = String(gens.length);
+  }
+  function showCode() {
+    for (const b of tabs.children) {
+      b.setAttribute("aria-pressed", String(b.dataset.mode === codeMode));
+    }
+    if (!best) return;
+    codeBox.textContent = codeMode === "simplified" ? best.code_simplified : best.code;
+    codeInfo.textContent = `generation ${best.generation}, individual ${best.index}: fitness `
+      + `${num(best.fitness)}, size ${best.size}`;
+  }
+  async function loadBest() {
+    if (!run.generations_done) return;
+    best = await api(`/api/runs/${runId}/best`);
+    if (ctx.alive) showCode();
+  }
+
+  async function loadValidations() {
+    const v = await api(`/api/runs/${runId}/validations`);
+    const rows = [
+      ...v.stored.map((s) => ({ what: `final best (generation ${s.generation})`, ...s })),
+      ...v.requested.filter((j) => j.status !== "running").map((j) => ({
+        what: `${j.source} (requested)`, ...(j.result || {}), failed: j.error })),
+    ];
+    if (!rows.length) {
+      validationBox.replaceChildren(el("p", { class: "muted" },
+        run.status === "finished" ? "no validation stored"
+          : "the final best is validated when the run finishes"));
+      return;
+    }
+    validationBox.replaceChildren(el("div", { class: "scroll" }, el("table", {},
+      el("thead", {}, el("tr", {}, ...["validated", "instances", "success rate",
+        "mean time to source (s)", "median time (s)"].map((h) => el("th", {}, h)))),
+      el("tbody", {}, ...rows.map((r) => el("tr", {}, el("td", {}, r.what),
+        el("td", {}, String(r.instances ?? "—")),
+        el("td", { "data-col": "success" }, r.failed ? `failed: ${r.failed}` : pct(r.success_rate)),
+        el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1))))))));
+  }
+
+  renderHead();
+  drawCharts();
+  await Promise.all([loadBest(), trajectories.load(), loadValidations()]);
+  const shown = {}; // generation -> epoch seconds it was drawn, for those that came live
+  window.plumeforgeShown = shown;
+
+  ctx.on("generation", async (g) => {
+    if (g.run_id !== runId || gens.some((x) => x.generation === g.generation)) return;
+    const lastKnown = gens.length ? gens[gens.length - 1].generation : -1;
+    if (g.generation > lastKnown + 1) { // missed while loading: fetch the gap
+      const gap = await api(`/api/runs/${runId}/generations?after=${lastKnown}`);
+      for (const x of gap) if (!gens.some((y) => y.generation === x.generation)) gens.push(x);
+    }
+    if (!gens.some((x) => x.generation === g.generation)) gens.push(g);
+    gens.sort((a, b) => a.generation - b.generation);
+    run = { ...run, generations_done: Math.max(run.generations_done, g.generation + 1),
+            best_fitness: run.best_fitness === null ? g.best_fitness
+              : Math.min(run.best_fitness, g.best_fitness) };
+    drawCharts();
+    shown[g.generation] = Date.now() / 1000; // when it reached the screen (read by tests)
+    renderHead();
+    if (!best || g.best_fitness <= best.fitness) await loadBest();
+    await trajectories.load();
+  });
+  ctx.on("run_status", async (s) => {
+    if (s.run_id !== runId) return;
+    await refreshRun();
+    if (s.status === "finished") { await loadValidations(); await trajectories.load(); }
+  });
+  const onWorkers = async () => { workers = await liveWorkers(); renderHead(); };
+  ctx.on("worker_joined", onWorkers);
+  ctx.on("worker_left", onWorkers);
+}
