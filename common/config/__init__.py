@@ -21,8 +21,6 @@ from common.config._experiment import (
     register_method_name,
 )
 from common.config._loading import (
-    ConfigError,
-    configs_dir,
     environment_names,
     environments_dir,
     format_validation_error,
@@ -30,6 +28,7 @@ from common.config._loading import (
     load_experiment,
     parse_environment,
 )
+from common.config._paths import ConfigError, configs_dir
 
 __all__ = [
     "INFOTAXIS_PARAMS_FORMAT",

@@ -20,6 +20,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from common.config._environment import _Model
+from common.config._paths import ConfigError, configs_dir
 
 __all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings", "method_names",
            "read_infotaxis_params", "register_method_name"]
@@ -48,8 +49,6 @@ def read_infotaxis_params(name_or_path: str) -> dict[str, Any]:
 
     Bundled names are files of configs/infotaxis (``ei_stable_corner``).
     """
-    from common.config._loading import ConfigError, configs_dir
-
     path = Path(name_or_path)
     if not path.is_file() and not path.suffix:
         path = configs_dir("infotaxis") / f"{name_or_path}.json"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
@@ -11,33 +10,16 @@ from pydantic import ValidationError
 
 from common.config._environment import EnvironmentConfig
 from common.config._experiment import ExperimentConfig
+from common.config._paths import ConfigError, configs_dir
 
 __all__ = [
-    "ConfigError",
     "environment_names",
     "environments_dir",
     "format_validation_error",
     "load_environment",
+    "load_experiment",
     "parse_environment",
 ]
-
-
-class ConfigError(ValueError):
-    """A config file or mapping that does not validate; the message names every bad field."""
-
-
-def configs_dir(kind: str) -> Path:
-    """A folder of bundled configs: ``$PLUMEFORGE_CONFIGS/<kind>``, else ``configs/<kind>``
-    at the project root (a source checkout or an editable install)."""
-    env = os.environ.get("PLUMEFORGE_CONFIGS")
-    if env and (Path(env) / kind).is_dir():
-        return Path(env) / kind
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "configs" / kind
-        if candidate.is_dir():
-            return candidate
-    raise ConfigError(f"configs/{kind} not found next to the installed package")
 
 
 def environments_dir() -> Path:
