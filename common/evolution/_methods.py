@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import ValidationError
 
 from common.config import (
     INFOTAXIS_PARAMS_FORMAT,
@@ -95,6 +96,17 @@ def plume_model_of(exp: ExperimentConfig, genes: list[float] | None = None) -> P
     env = load_environment(exp.environment)
     return PlumeModel(float(df), float(r), float(tau), info.sensor_radius_m, info.cell_m,
                       exp.update_every_steps, success_radius_m=env.success_radius_m)
+
+
+def _engine_config(cls: type[Any], **fields: Any) -> Any:
+    """An engine's config from an experiment's fields. The experiment checked each field;
+    what is left are relations between them (an elite leaving no room for offspring),
+    raised as a ValueError in plain words."""
+    try:
+        return cls(**fields)
+    except ValidationError as err:
+        raise ValueError("; ".join(e["msg"].removeprefix("Value error, ")
+                                   for e in err.errors())) from None
 
 
 class Method(ABC):
@@ -244,8 +256,8 @@ class TreeMethod(Method):
         super().__init__(exp)
         self.pset: PrimitiveSet = osl_primitives(team=exp.primitives == "osl_team",
                                                  infotaxis=self.uses_infotaxis)
-        self.engine = GPEngine(self.pset, GPConfig(
-            algorithm=exp.algorithm, population_size=exp.population,
+        self.engine = GPEngine(self.pset, _engine_config(
+            GPConfig, algorithm=exp.algorithm, population_size=exp.population,
             crossover_rate=exp.crossover_rate, mutation_rate=exp.mutation_rate,
             elite_size=exp.elite_size, init_max_depth=exp.init_max_depth,
             mutation=exp.mutation))
@@ -336,10 +348,10 @@ class InfotaxisGAMethod(Method):
 
     def __init__(self, exp: ExperimentConfig) -> None:
         super().__init__(exp)
-        self.engine = GAEngine(GAConfig(population_size=exp.population,
-                                        crossover_rate=exp.crossover_rate,
-                                        mutation_rate=exp.ga_mutation_rate,
-                                        elite_size=exp.elite_size))
+        self.engine = GAEngine(_engine_config(GAConfig, population_size=exp.population,
+                                              crossover_rate=exp.crossover_rate,
+                                              mutation_rate=exp.ga_mutation_rate,
+                                              elite_size=exp.elite_size))
 
     def init(self) -> Any:
         return self.engine.init(self.exp.seed)

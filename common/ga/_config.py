@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import asdict
+from typing import Annotated, Any
+
+from pydantic import Field
+from pydantic.dataclasses import dataclass
 
 from common.selection import check_room, resolve_immigrants
 
@@ -12,6 +15,10 @@ __all__ = ["EI_BOUNDS", "EI_GENES", "GAConfig"]
 EI_GENES = ("df", "r", "tau")
 # thesis 4.3.1: Df ∈ [0.01, 10] m²/s, R ∈ [0.1, 500] /s, τ ∈ [0.5, 1000] s
 EI_BOUNDS = ((0.01, 10.0), (0.1, 500.0), (0.5, 1000.0))
+
+
+Rate = Annotated[float, Field(ge=0.0, le=1.0)]
+Count = Annotated[int, Field(ge=0)]
 
 
 @dataclass(frozen=True)
@@ -23,29 +30,25 @@ class GAConfig:
     default (None) to 7 % and 3 % of the population, as in the GP engine.
     """
 
-    genes: tuple[str, ...] = EI_GENES
+    genes: Annotated[tuple[str, ...], Field(min_length=1)] = EI_GENES
     bounds: tuple[tuple[float, float], ...] = EI_BOUNDS
-    population_size: int = 500
-    crossover_rate: float = 0.7
-    alpha: float = 0.5
-    mutation_rate: float = 0.01
-    sigma_fraction: float = 0.1
-    elite_size: int = 3
-    tournament_size: int = 2
-    random_immigrants: int | None = None
-    elitist_immigrants: int | None = None
+    population_size: Annotated[int, Field(ge=1)] = 500
+    crossover_rate: Rate = 0.7
+    alpha: Rate = 0.5
+    mutation_rate: Rate = 0.01
+    sigma_fraction: Annotated[float, Field(gt=0.0)] = 0.1
+    elite_size: Count = 3
+    tournament_size: Annotated[int, Field(ge=1)] = 2
+    random_immigrants: Count | None = None
+    elitist_immigrants: Count | None = None
 
     def __post_init__(self) -> None:
-        if len(self.genes) != len(self.bounds) or not self.genes:
-            raise ValueError("genes and bounds must have the same, non-zero length")
+        """What field types cannot say (pydantic checked each field already)."""
+        if len(self.genes) != len(self.bounds):
+            raise ValueError("genes and bounds must have the same length")
         for name, (lo, hi) in zip(self.genes, self.bounds, strict=True):
             if not lo < hi:
                 raise ValueError(f"bounds of {name}: need lo < hi, got [{lo}, {hi}]")
-        for name in ("crossover_rate", "alpha", "mutation_rate"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
-        if self.tournament_size < 1 or self.elite_size < 0:
-            raise ValueError("tournament_size must be >= 1 and elite_size >= 0")
         check_room(self.population_size, self.elite_size, self.immigrants)
 
     @property

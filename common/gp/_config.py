@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from typing import Any, Literal
+from dataclasses import asdict
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
+from pydantic.dataclasses import dataclass
 
 from common.selection import check_room, resolve_immigrants
 
 __all__ = ["Algorithm", "GPConfig"]
 
 Algorithm = Literal["sgp", "g1", "gr", "gh"]
-_ALGORITHMS = ("sgp", "g1", "gr", "gh")
+
+
+Rate = Annotated[float, Field(ge=0.0, le=1.0)]
+Count = Annotated[int, Field(ge=0)]
 
 
 @dataclass(frozen=True)
@@ -24,30 +30,22 @@ class GPConfig:
     """
 
     algorithm: Algorithm = "g1"
-    population_size: int = 500
-    crossover_rate: float = 0.7
-    mutation_rate: float = 0.3
-    elite_size: int = 3
-    tournament_size: int = 2
-    init_min_depth: int = 2
-    init_max_depth: int = 6
-    max_depth: int = 17
-    inner_node_bias: float = 0.9
-    random_immigrants: int | None = None
-    elitist_immigrants: int | None = None
+    population_size: Annotated[int, Field(ge=1)] = 500
+    crossover_rate: Rate = 0.7
+    mutation_rate: Rate = 0.3
+    elite_size: Count = 3
+    tournament_size: Annotated[int, Field(ge=1)] = 2
+    init_min_depth: Annotated[int, Field(ge=1)] = 2
+    init_max_depth: Annotated[int, Field(ge=1)] = 6
+    max_depth: Annotated[int, Field(ge=1)] = 17
+    inner_node_bias: Rate = 0.9
+    random_immigrants: Count | None = None
+    elitist_immigrants: Count | None = None
     mutation: Literal["chapter3", "chapter4"] = "chapter4"
 
     def __post_init__(self) -> None:
-        if self.algorithm not in _ALGORITHMS:
-            raise ValueError(f"algorithm must be one of {_ALGORITHMS}, got {self.algorithm!r}")
-        if self.mutation not in ("chapter3", "chapter4"):
-            raise ValueError(f"mutation must be 'chapter3' or 'chapter4', got {self.mutation!r}")
-        for name in ("crossover_rate", "mutation_rate", "inner_node_bias"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
-        if self.tournament_size < 1 or self.elite_size < 0:
-            raise ValueError("tournament_size must be >= 1 and elite_size >= 0")
-        if not 1 <= self.init_min_depth <= self.init_max_depth <= self.max_depth:
+        """What field types cannot say (pydantic checked each field already)."""
+        if not self.init_min_depth <= self.init_max_depth <= self.max_depth:
             raise ValueError("need 1 <= init_min_depth <= init_max_depth <= max_depth, got "
                              f"{self.init_min_depth}, {self.init_max_depth}, {self.max_depth}")
         check_room(self.population_size, self.elite_size, self.immigrants)
