@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tests.services.procs import local_reference
+
 PLUMEFORGE = [sys.executable, "-m", "plumeforge"]
 
 
@@ -34,6 +36,10 @@ def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_
     assert [h["best_fitness"] for h in one["history"]] == [h["best_fitness"]
                                                            for h in two["history"]]
     assert len(one["history"]) == 30
+    # the service's run loop behind --local gives what the plain ask/evaluate/tell loop gives
+    reference = local_reference("quick")
+    assert one["population_sha256"] == reference["population_sha256"]
+    assert one["genome_sha256"] == reference["genome_sha256"]
     baseline = last_json(run("validate-controller", "random_walk", "--env", "stable",
                              "--start", "corner", "--json"))
     assert one["validation_success_rate"] >= 0.5

@@ -107,15 +107,18 @@ def last_json(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.startswith("{")]
 
 
-def local_reference(exp: Path) -> dict[str, Any]:
-    """The in-process result of an experiment (`plumeforge evolve --local --json`)."""
-    proc = subprocess.run([*PLUMEFORGE, "evolve", str(exp), "--local", "--json",
-                           "--processes", "1"], capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    result = json.loads(proc.stdout.strip().splitlines()[-1])
-    return {"best_fitness": [h["best_fitness"] for h in result["history"]],
-            "population_sha256": result["population_sha256"],
-            "genome_sha256": result["genome_sha256"]}
+def local_reference(exp: str | Path) -> dict[str, Any]:
+    """The result of the plain ask → evaluate → tell loop (common.evolution.evolve, one
+    process, here): an implementation independent of the coordinator's run loop."""
+    from common.config import load_experiment
+    from common.evolution import LocalEvaluator, evolve, payload_sha256, population_sha256
+
+    config = load_experiment(exp)
+    with LocalEvaluator(config, 1) as evaluator:
+        result = evolve(config, evaluator)
+    return {"best_fitness": [h.best_fitness for h in result.history],
+            "population_sha256": population_sha256(result.engine, result.state),
+            "genome_sha256": payload_sha256(result.best)}
 
 
 class Up:
