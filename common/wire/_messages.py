@@ -24,7 +24,7 @@ __all__ = [
     "encode",
 ]
 
-PROTOCOL = 2  # 2: a job's ticket, which its result must carry
+PROTOCOL = 3  # 2: a job's ticket, which its result must carry; 3: no `noop` flag on jobs
 MAX_MESSAGE_BYTES = 16 * 1024 * 1024
 _ID = r"^[A-Za-z0-9_.:-]{1,128}$"
 _TICKET = r"^[0-9a-f]{32}$"
