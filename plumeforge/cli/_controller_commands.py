@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from plumeforge.cli._output import print_figures
+
 if TYPE_CHECKING:
     from common.controllers import Scenario
     from common.gp import Genome, PrimitiveSet
@@ -139,10 +141,7 @@ def bench_eval_command(
     from common.benchmarking import bench_eval
 
     result = bench_eval(repeats=repeats, episodes=episodes)
-    for key, value in result.items():
-        typer.echo(f"{key:40s} {value}")
-    if as_json:
-        typer.echo(json.dumps(result))
+    print_figures(result, as_json)
 
 
 def register(app: typer.Typer, bench: typer.Typer) -> None:

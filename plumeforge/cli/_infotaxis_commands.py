@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 import typer
+
+from plumeforge.cli._output import print_figures
 
 
 def bench_infotaxis_command(
@@ -22,10 +23,7 @@ def bench_infotaxis_command(
 
     result = bench_infotaxis(repeats=repeats, steps=steps, episodes=episodes,
                              synthetic=synthetic)
-    for key, value in result.items():
-        typer.echo(f"{key:36s} {value}")
-    if as_json:
-        typer.echo(json.dumps(result))
+    print_figures(result, as_json)
 
 
 def register(app: typer.Typer, bench: typer.Typer) -> None:

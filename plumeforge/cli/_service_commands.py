@@ -12,6 +12,8 @@ from typing import Annotated, Any
 
 import typer
 
+from plumeforge.cli._output import print_figures
+
 __all__ = ["register"]
 
 
@@ -202,11 +204,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         from plumeforge.cli._bench_service import bench_service
 
         result = bench_service(experiment, generations, rounds)
-        width = max(map(len, result))
-        for key, value in result.items():
-            typer.echo(f"{key:{width}s} {value}")
-        if as_json:
-            typer.echo(json.dumps(result))
+        print_figures(result, as_json)
 
     @app.command("router")
     def router_command(

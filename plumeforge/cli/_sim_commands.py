@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from plumeforge.cli._output import print_figures
 
 EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="instance seed", min=0)]
@@ -82,10 +83,7 @@ def bench_sim_command(
     from common.benchmarking import bench_sim
 
     result = bench_sim(repeats=repeats, episodes=episodes)
-    for key, value in result.items():
-        typer.echo(f"{key:32s} {value}")
-    if as_json:
-        typer.echo(json.dumps(result))
+    print_figures(result, as_json)
 
 
 def register(app: typer.Typer, bench: typer.Typer) -> None:
