@@ -1,5 +1,10 @@
 """Inputs JSON cannot echo (NaN, ±Infinity) and integers beyond 64 bits: 422 naming the
-field, never a 500, and the keep-alive connection stays usable."""
+field, never a 500, and the keep-alive connection stays usable.
+
+All in-process (tests/api/inprocess.py): every answer here is the app's. The request after
+each 422 still has to be answered; that was never a check of the connection itself (over a
+socket, httpx opens a new one if the server closed it).
+"""
 
 from __future__ import annotations
 

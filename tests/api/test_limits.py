@@ -1,6 +1,15 @@
 """Request limits: the body size (413, counted as it streams), string lengths and a run's
 evaluation budget (422), with their defaults on the session stack and set by env vars on
-a second stack (no workers: nothing it accepts is evaluated)."""
+a second stack (no workers: nothing it accepts is evaluated).
+
+In-process (tests/api/inprocess.py): the session stack and the env-var stack (its Settings
+read PLUMEFORGE_* as `plumeforge up` does). On the session's real `plumeforge up` (``real_stack``,
+defaults): the two 64 MiB bodies streamed over the socket, refused on the declared
+Content-Length and while a chunked body streams in. What they check is how much of the body
+crossed the socket before the 413 closed the connection; starlette's TestClient has no
+socket: at the app's first receive() it reads the whole body (all 64 MiB of the chunked one),
+and one the app never asks for is never read.
+"""
 
 from __future__ import annotations
 
@@ -11,18 +20,27 @@ from typing import Any
 import httpx
 import pytest
 
-from tests.api.stack import Stack, experiment, running_stack
+from tests.api.inprocess import InProcessStack, inprocess_stack
+from tests.api.stack import Stack, experiment
 
 MiB = 1024 * 1024
 SMALL_BODY, SMALL_BUDGET = 65_536, 5_000  # the limits stack's settings
 
 
 @pytest.fixture(scope="module")
-def limited(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
+def limited() -> Iterator[InProcessStack]:
     env = {"PLUMEFORGE_MAX_BODY_BYTES": str(SMALL_BODY),
            "PLUMEFORGE_MAX_RUN_EVALUATIONS": str(SMALL_BUDGET)}
-    with running_stack(tmp_path_factory.mktemp("limited"), env=env, workers=0) as s:
+    with inprocess_stack(env=env, workers=0) as s:
         yield s
+
+
+@pytest.fixture
+def wire_client(real_stack: Stack) -> Iterator[httpx.Client]:
+    """The session's real `plumeforge up` (default limits), for the bodies that must be
+    refused before they have crossed the socket."""
+    with real_stack.client() as c:
+        yield c
 
 
 class Streamed:
@@ -61,23 +79,24 @@ def _names(client: httpx.Client) -> list[str]:
     return [r["name"] for r in client.get("/api/runs", params={"limit": 1000}).json()["runs"]]
 
 
-def test_a_declared_length_over_1_mib_is_413_unread(client: httpx.Client) -> None:
+def test_a_declared_length_over_1_mib_is_413_unread(wire_client: httpx.Client) -> None:
     body = Streamed(64 * MiB, name="declared_huge")
-    r = client.post("/api/runs", content=iter(body), headers={
+    r = wire_client.post("/api/runs", content=iter(body), headers={
         "content-type": "application/json", "content-length": str(body.total)})
     _too_large(r, MiB)
     assert body.sent < 16 * MiB, body.sent  # refused on the header, not after reading
-    assert "declared_huge" not in _names(client)
-    assert client.get("/api/health").status_code == 200
+    assert "declared_huge" not in _names(wire_client)
+    assert wire_client.get("/api/health").status_code == 200
 
 
-def test_a_chunked_body_over_1_mib_is_413_while_streaming(client: httpx.Client) -> None:
+def test_a_chunked_body_over_1_mib_is_413_while_streaming(wire_client: httpx.Client) -> None:
     body = Streamed(64 * MiB, name="chunked_huge")
-    r = client.post("/api/runs", content=iter(body), headers={"content-type": "application/json"})
+    r = wire_client.post("/api/runs", content=iter(body),
+                         headers={"content-type": "application/json"})
     assert r.request.headers.get("transfer-encoding") == "chunked"
     _too_large(r, MiB)
     assert body.sent < 16 * MiB, body.sent  # the server stopped reading near 1 MiB
-    assert "chunked_huge" not in _names(client)
+    assert "chunked_huge" not in _names(wire_client)
 
 
 def test_a_body_under_the_limit_is_read(client: httpx.Client) -> None:
@@ -145,7 +164,7 @@ def test_every_bundled_experiment_fits_the_default_budget() -> None:
     assert max(budgets.values()) * 100 <= limit
 
 
-def test_limits_follow_their_env_vars(limited: Stack) -> None:
+def test_limits_follow_their_env_vars(limited: InProcessStack) -> None:
     with limited.client() as c:
         r = c.post("/api/runs", json=experiment(name="padded", description="x" * 1000),
                    params={"name": "z"})

@@ -1,5 +1,8 @@
 """Every method runs to the end through the service: GP (in the other tests), GPI, EI
-and IDB, each with its best-of-generation trajectories and its final validation."""
+and IDB, each with its best-of-generation trajectories and its final validation.
+
+All in-process (tests/api/inprocess.py): the coordinator and the worker loop are the real
+ones, the worker a thread on the in-process transport."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
 """The schema at /openapi.json says what the API does: its examples are accepted, every
 status code a route returns is documented, 405s list the path's methods, and empty filters
-(which the schema allows) mean "no filter"."""
+(which the schema allows) mean "no filter".
+
+All in-process (tests/api/inprocess.py): the schema and the answers are the app's."""
 
 from __future__ import annotations
 

@@ -1,13 +1,18 @@
-"""Validations, workers and environments over the real stack."""
+"""Validations, workers, environments, templates, the dashboard's files and the docs.
+
+All in-process (tests/api/inprocess.py: the app over an in-process coordinator with one
+worker thread); none is about the socket or the processes."""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import httpx
 import numpy as np
 
-from tests.api.stack import Stack, finish_validation
+from tests.api.inprocess import InProcessStack
+from tests.api.stack import finish_validation
 
 
 def test_validation_of_best_and_of_posted_text_agree(client: httpx.Client,
@@ -42,9 +47,15 @@ def test_validation_input_errors(client: httpx.Client, finished_run: dict[str, A
 
 
 def test_workers_live_with_throughput(client: httpx.Client, finished_run: dict[str, Any]) -> None:
-    out = client.get("/api/workers").json()
-    live = [w for w in out["workers"] if w["live"]]
-    assert out["live_processes"] == len(live) == 1  # --workers 1
+    # worker rows are written every 2 s (the coordinator's flusher): wait for one write
+    end = time.monotonic() + 10
+    while True:
+        out = client.get("/api/workers").json()
+        live = [w for w in out["workers"] if w["live"]]
+        if (live and live[0]["evaluations"] > 0) or time.monotonic() > end:
+            break
+        time.sleep(0.2)
+    assert out["live_processes"] == len(live) == 1  # one worker (a thread, in-process)
     assert live[0]["evaluations"] > 0  # the finished run's evaluations
     assert out["jobs_in_flight"] == sum(w["jobs_in_flight"] for w in out["workers"])
     assert client.get("/api/workers", params={"live": True}).json()["workers"] == live
@@ -111,7 +122,7 @@ def test_dashboard_is_served_at_the_root(client: httpx.Client) -> None:
     assert client.get("/api/runs").status_code == 200  # the API still wins its paths
 
 
-def test_health_version_and_docs(stack: Stack, client: httpx.Client) -> None:
+def test_health_version_and_docs(stack: InProcessStack, client: httpx.Client) -> None:
     assert client.get("/api/health").json()["status"] == "ok"
     assert client.get("/api/version").json()["plumeforge"]
     spec = client.get("/openapi.json").json()

@@ -1,4 +1,10 @@
-"""Runs over real uvicorn + coordinator + Zenoh + SQLite: create, list, get, control, delete."""
+"""Runs: create, list, get, control, delete.
+
+In-process (tests/api/inprocess.py, on SQLite): all but the controls. On the real stack
+(uvicorn + coordinator + Zenoh + a worker process + SQLite): pause, resume, cancel and
+delete of a run in progress, which tests/services/test_coordinator_control.py names as the
+Zenoh path of the controls it tests on the in-process transport.
+"""
 
 from __future__ import annotations
 
@@ -124,8 +130,11 @@ def _rows(db: Path, table: str, run_id: str) -> int:
                                (run_id,)).fetchone()[0])
 
 
-def test_pause_resume_cancel_delete_and_409s(stack: Stack, client: httpx.Client,
-                                             finished_run: dict[str, Any]) -> None:
+def test_pause_resume_cancel_delete_and_409s(real_stack: Stack, real_client: httpx.Client,
+                                             real_finished_run: dict[str, Any]) -> None:
+    """On the real stack: the controls' way over Zenoh to a worker process (the in-process
+    transport's is tests/services/test_coordinator_control.py's)."""
+    stack, client, finished_run = real_stack, real_client, real_finished_run
     long = client.post("/api/runs", json=experiment(name="long", generations=400)).json()
     rid = long["run_id"]
     end = time.time() + 120

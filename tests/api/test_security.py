@@ -1,4 +1,8 @@
-"""Token on mutating requests, loopback bind by default, CORS closed by default."""
+"""Token on mutating requests, loopback bind by default, CORS closed by default.
+
+In-process (tests/api/inprocess.py): the token and CORS checks. On the real stack
+(`plumeforge up`): the loopback bind, which is about the socket uvicorn listens on.
+"""
 
 from __future__ import annotations
 
@@ -8,19 +12,19 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.api.stack import Stack, experiment, running_stack
+from tests.api.inprocess import InProcessStack, inprocess_stack
+from tests.api.stack import Stack, experiment
 
 TOKEN = "s3cret-token"
 
 
 @pytest.fixture(scope="module")
-def guarded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
-    with running_stack(tmp_path_factory.mktemp("guarded"),
-                       env={"PLUMEFORGE_API_TOKEN": TOKEN}, workers=0) as s:
+def guarded() -> Iterator[InProcessStack]:
+    with inprocess_stack(env={"PLUMEFORGE_API_TOKEN": TOKEN}, workers=0) as s:
         yield s
 
 
-def test_mutations_need_the_token(guarded: Stack) -> None:
+def test_mutations_need_the_token(guarded: InProcessStack) -> None:
     with guarded.client() as anonymous, guarded.client(TOKEN) as owner, \
             guarded.client("wrong") as stranger:
         for c in (anonymous, stranger):
@@ -37,9 +41,9 @@ def test_mutations_need_the_token(guarded: Stack) -> None:
         assert anonymous.get("/api/runs").json()["total"] == 1
 
 
-def test_the_bearer_scheme_is_case_insensitive(guarded: Stack) -> None:
+def test_the_bearer_scheme_is_case_insensitive(guarded: InProcessStack) -> None:
     """RFC 7235: the auth scheme is case-insensitive; the token itself is not."""
-    with httpx.Client(base_url=guarded.url, timeout=60) as c:
+    with guarded.client() as c:
         def status(authorization: str) -> int:
             return c.delete("/api/runs/nope", headers={"Authorization": authorization}).status_code
 
@@ -62,8 +66,8 @@ def _listening(port: int) -> set[str]:
     return found
 
 
-def test_default_bind_is_loopback(stack: Stack) -> None:
-    addresses = _listening(stack.port)
+def test_default_bind_is_loopback(real_stack: Stack) -> None:
+    addresses = _listening(real_stack.port)
     assert addresses == {"0100007F"}, addresses  # 127.0.0.1 only, no 0.0.0.0, no ::
 
 
