@@ -116,6 +116,7 @@ class Method(ABC):
     individual: ClassVar[str]  # what an individual is to a person: "controller", "parameters"
     size_unit: ClassVar[str]  # what `size` counts
     edit_hint: ClassVar[str]  # how the editor's text is written
+    parameters: ClassVar[tuple[str, ...]] = ()  # the experiment fields only this method reads
 
     def __init__(self, exp: ExperimentConfig) -> None:
         self.exp = exp
@@ -241,6 +242,17 @@ class Method(ABC):
 
     simplifies: ClassVar[bool] = False  # whether `simplified` can differ from the payload
 
+    @classmethod
+    def schema(cls) -> dict[str, Any]:
+        """The method for a client choosing one: what it evolves, and the JSON schema of the
+        experiment fields it reads besides those every method reads (GET /api/methods)."""
+        full = ExperimentConfig.model_json_schema()
+        shared = [f for f in full["properties"] if f not in _SPECIFIC]
+        return {"name": cls.name, "individual": cls.individual, "size_unit": cls.size_unit,
+                "edit_hint": cls.edit_hint, "doc": (cls.__doc__ or "").strip(),
+                "parameters": {f: full["properties"][f] for f in cls.parameters},
+                "shared_parameters": shared, "$defs": full.get("$defs", {})}
+
 
 class TreeMethod(Method):
     """GSynGP or standard GP trees over the OSL behaviours (thesis chapter 4)."""
@@ -248,6 +260,8 @@ class TreeMethod(Method):
     name = "gp"
     individual = "controller"
     size_unit = "tree size (nodes)"
+    parameters: ClassVar[tuple[str, ...]] = ("algorithm", "primitives", "mutation",
+                                             "mutation_rate", "init_max_depth")
     edit_hint = "Change any parameter (or the tree itself) in the thesis's notation"
     simplifies = True
     uses_infotaxis = False
@@ -333,6 +347,7 @@ class GPInfotaxisMethod(TreeMethod):
 
     name = "gpi"
     uses_infotaxis = True
+    parameters = (*TreeMethod.parameters, "infotaxis")
 
     def model(self) -> PlumeModel:
         return plume_model_of(self.exp)
@@ -344,6 +359,7 @@ class InfotaxisGAMethod(Method):
     name = "ei"
     individual = "parameters"
     size_unit = "genes"
+    parameters: ClassVar[tuple[str, ...]] = ("ga_mutation_rate", "infotaxis")
     edit_hint = "Change Infotaxis's parameters (Df in m²/s, R in 1/s, tau in s)"
 
     def __init__(self, exp: ExperimentConfig) -> None:
@@ -438,6 +454,9 @@ class DetectionMapGAMethod(InfotaxisGAMethod):
 
 
 METHODS: dict[str, type[Method]] = {}
+# every field some built-in method reads alone; the rest every method reads
+_SPECIFIC = {"algorithm", "primitives", "mutation", "mutation_rate", "init_max_depth",
+             "ga_mutation_rate", "infotaxis"}
 
 
 def register_method(cls: type[Method]) -> type[Method]:

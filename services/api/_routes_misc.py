@@ -47,6 +47,15 @@ def workers(request: Request, live: bool = False) -> dict[str, Any]:
     return _catalog(request).workers(live)
 
 
+@router.get("/methods", tags=["experiments"])
+def methods() -> list[dict[str, Any]]:
+    """Every registered evolution method (an experiment's `method`): what it evolves, what an
+    individual is, and the JSON schema of the experiment fields only it reads."""
+    from common.evolution import METHODS
+
+    return [cls.schema() for cls in METHODS.values()]
+
+
 @router.get("/experiments", tags=["experiments"], responses=links(
     200, "the templates", experiment={"parameters": {"name": "$response.body#/0/name"}}))
 def experiments(request: Request) -> list[dict[str, Any]]:

@@ -59,3 +59,22 @@ def test_edited_infotaxis_parameters_validate_like_the_genome(client: httpx.Clie
     detail = bad.json()["detail"][0]
     assert detail["loc"] == ["body", "controller"]
     assert "R = -1.0 must be a positive" in detail["msg"]
+
+
+def test_methods_lists_each_method_with_its_own_parameters(client: httpx.Client) -> None:
+    methods = {m["name"]: m for m in client.get("/api/methods").json()}
+    assert {"gp", "gpi", "ei", "idb"} <= set(methods)
+    assert set(methods["gp"]["parameters"]) == {"algorithm", "primitives", "mutation",
+                                                "mutation_rate", "init_max_depth"}
+    assert set(methods["ei"]["parameters"]) == {"ga_mutation_rate", "infotaxis"}
+    assert methods["gpi"]["parameters"].keys() == methods["gp"]["parameters"].keys() | {
+        "infotaxis"}
+    assert methods["gp"]["parameters"]["algorithm"]["enum"] == ["sgp", "g1", "gr", "gh"]
+    assert methods["ei"]["individual"] == "parameters" and methods["gp"]["individual"] == (
+        "controller")
+    shared = set(methods["gp"]["shared_parameters"])
+    assert {"population", "generations", "fitness", "environment"} <= shared
+    assert not shared & set(methods["gp"]["parameters"]) and "method" in shared
+    # what the schema says is what the API takes: a value outside it is refused
+    bad = client.post("/api/runs", json={"name": "x", "method": "gp", "algorithm": "g9"})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["body", "algorithm"]

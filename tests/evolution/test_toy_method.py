@@ -80,6 +80,9 @@ def test_the_service_runs_it_and_the_api_shows_its_view() -> None:
         posted = client.post("/api/runs", json=SMALL)
         assert posted.status_code == 201, posted.text
         assert posted.json()["method"] == method_class(exp).view(exp)
+        listed = {m["name"]: m for m in client.get("/api/methods").json()}
+        assert listed["pick"]["parameters"] == {} and listed["pick"]["individual"] == (
+            "controller")
         run = coordinator.wait(posted.json()["run_id"], timeout=120)
         assert run.status == "finished", run.message
         method = method_of(exp)
