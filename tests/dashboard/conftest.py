@@ -87,9 +87,11 @@ class Watched:
     problems: list[str] = field(default_factory=list)
 
     def goto(self, stack: Stack, route: str) -> Page:
-        """Open `route` (a hash route) and wait until the view says it is ready."""
+        """Open `route` (a hash route) and wait until its view says it is ready: the page
+        marks a rendered view with its own route, so a route differing from the last one by
+        its hash alone never passes on the previous view's mark."""
         self.page.goto(f"{stack.url}/{route}")
-        self.page.wait_for_selector("#view[data-ready='1']", timeout=60_000)
+        self.page.wait_for_selector(f"#view[data-ready='{route}']", timeout=60_000)
         return self.page
 
     def set_token(self) -> None:

@@ -46,6 +46,7 @@ async function route() {
     else a.removeAttribute("aria-current");
   }
   view.replaceChildren();
+  delete view.dataset.ready; // set to this route once its view has rendered
   view.dataset.view = parts[0] === "runs" && parts[1] ? (parts[2] || "run") : parts[0];
   try {
     if (parts[0] === "workers") await workersView(ctx);
@@ -53,7 +54,7 @@ async function route() {
       await editorView(ctx, parts[1]);
     } else if (parts[0] === "runs" && parts[1]) await runView(ctx, parts[1]);
     else await runsView(ctx);
-    if (ctx.alive) view.dataset.ready = "1";
+    if (ctx.alive) view.dataset.ready = hash;
   } catch (err) {
     if (ctx.alive) view.append(el("p", { class: "card" }, `Could not load: ${err.message}`));
   }
