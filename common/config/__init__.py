@@ -19,6 +19,7 @@ from common.config._experiment import (
     method_names,
     read_infotaxis_params,
     register_method_name,
+    resolve_params_file,
 )
 from common.config._loading import (
     environment_names,
@@ -27,6 +28,7 @@ from common.config._loading import (
     load_environment,
     load_experiment,
     parse_environment,
+    parse_experiment,
 )
 from common.config._paths import ConfigError, configs_dir
 
@@ -53,6 +55,8 @@ __all__ = [
     "load_experiment",
     "method_names",
     "parse_environment",
+    "parse_experiment",
     "read_infotaxis_params",
     "register_method_name",
+    "resolve_params_file",
 ]

@@ -23,7 +23,7 @@ from common.config._environment import _Model
 from common.config._paths import ConfigError, configs_dir
 
 __all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings", "method_names",
-           "read_infotaxis_params", "register_method_name"]
+           "read_infotaxis_params", "register_method_name", "resolve_params_file"]
 
 INFOTAXIS_PARAMS_FORMAT = "plumeforge.infotaxis-params/1"
 Positive = Annotated[float, Field(gt=0)]
@@ -62,14 +62,29 @@ def read_infotaxis_params(name_or_path: str) -> dict[str, Any]:
     return data
 
 
+def resolve_params_file(infotaxis: Any) -> Any:
+    """An experiment's `infotaxis` mapping with df, r, tau read from its `params_file`
+    (when it names one and gives no df); anything else is returned as it is.
+
+    Called where an experiment comes in (load_experiment / parse_experiment, and the
+    API's body), never by the model itself: validating an experiment does no I/O, and
+    the validated config (and the JSON sent to workers) carries the numbers.
+    """
+    if isinstance(infotaxis, dict) and infotaxis.get("params_file") and (
+            infotaxis.get("df") is None):
+        found = read_infotaxis_params(str(infotaxis["params_file"]))
+        return {**infotaxis, "df": found["df"], "r": found["r"], "tau": found["tau"]}
+    return infotaxis
+
+
 class InfotaxisSettings(_Model):
     """Infotaxis's model for GPI (and the fixed parts of it for EI/IDB).
 
     Give `df`, `r`, `tau` explicitly, or `params_file`: a best-parameters
     file written by a finished EI run (``plumeforge evolve EI --local --save``)
-    or a bundled one (configs/infotaxis, thesis Table 4.15). The file is read
-    when the experiment is validated, so the validated config (and the JSON
-    sent to workers) carries the numbers. EI and IDB evolve df, r, tau.
+    or a bundled one (configs/infotaxis, thesis Table 4.15), which
+    :func:`resolve_params_file` reads where the experiment comes in (the file's
+    name stays, as provenance). EI and IDB evolve df, r, tau.
     `update_every_steps` defaults to 1 for EI/IDB (classic Infotaxis) and 4
     (0.5 Hz, thesis 4.4) for GPI.
     """
@@ -81,14 +96,6 @@ class InfotaxisSettings(_Model):
     sensor_radius_m: Positive = 0.1
     cell_m: Annotated[float, Field(gt=0, le=10)] = 1.0
     update_every_steps: Annotated[int, Field(ge=1, le=100)] | None = None
-
-    @model_validator(mode="before")
-    @classmethod
-    def _read_file(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data.get("params_file") and data.get("df") is None:
-            found = read_infotaxis_params(str(data["params_file"]))
-            data = {**data, "df": found["df"], "r": found["r"], "tau": found["tau"]}
-        return data
 
     @model_validator(mode="after")
     def _all_or_none(self) -> InfotaxisSettings:
@@ -137,7 +144,8 @@ class ExperimentConfig(_Model):
     def _gpi_has_parameters(self) -> ExperimentConfig:
         if self.method == "gpi" and self.infotaxis.df is None:
             raise ValueError("method gpi needs infotaxis.df, r, tau or infotaxis.params_file "
-                             "(e.g. params_file: ei_stable_corner)")
+                             "(e.g. params_file: ei_stable_corner; a params_file is read by "
+                             "load_experiment, parse_experiment and the API)")
         return self
 
     @property

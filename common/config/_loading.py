@@ -9,7 +9,7 @@ import yaml
 from pydantic import ValidationError
 
 from common.config._environment import EnvironmentConfig
-from common.config._experiment import ExperimentConfig
+from common.config._experiment import ExperimentConfig, resolve_params_file
 from common.config._paths import ConfigError, configs_dir
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "load_environment",
     "load_experiment",
     "parse_environment",
+    "parse_experiment",
 ]
 
 
@@ -83,7 +84,15 @@ def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
 def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
     """Load a bundled experiment by name (``quick``) or any YAML file by path."""
     path, data = _read_yaml(name_or_path, "experiments")
+    return parse_experiment(data, str(path))
+
+
+def parse_experiment(data: Any, source: str = "<experiment>") -> ExperimentConfig:
+    """An experiment from a mapping (a YAML file's, a client's), its `infotaxis.params_file`
+    read first; ConfigError naming `source` and every bad field."""
+    if isinstance(data, dict) and "infotaxis" in data:
+        data = {**data, "infotaxis": resolve_params_file(data["infotaxis"])}
     try:
         return ExperimentConfig.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(format_validation_error(err, str(path))) from None
+        raise ConfigError(format_validation_error(err, source)) from None

@@ -15,7 +15,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from common.config import ExperimentConfig, InfotaxisSettings, read_infotaxis_params
+from common.config import ExperimentConfig, InfotaxisSettings, resolve_params_file
 from common.evolution import method_class
 from services.store import GenerationRecord, RunRecord, TrajectoryRecord
 
@@ -35,17 +35,15 @@ class InfotaxisIn(InfotaxisSettings):
     @model_validator(mode="before")
     @classmethod
     def _read_file(cls, data: Any) -> Any:
-        """The parent's read of params_file (before the fields' checks), replaced: nothing is
-        read for a name over the bound (its max_length answers), and a path the OS refuses
-        (a name too long, a directory) is a bad value, not an error of the server."""
-        if not (isinstance(data, dict) and data.get("params_file") and data.get("df") is None):
-            return data
-        name = data["params_file"]
+        """The body's params_file read (common.config.resolve_params_file), where the body
+        comes in: nothing is read for a name over the bound (its max_length answers), and a
+        path the OS refuses (a name too long, a directory) is a bad value, not an error of
+        the server."""
+        name = data.get("params_file") if isinstance(data, dict) else None
         if isinstance(name, str) and len(name) > PARAMS_FILE_CHARS:
             return data
         try:
-            found = read_infotaxis_params(str(name))
-            return {**data, "df": found["df"], "r": found["r"], "tau": found["tau"]}
+            return resolve_params_file(data)
         except (OSError, KeyError) as err:
             raise ValueError(f"params_file {name!r} cannot be read: {err}") from None
 

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from common.config import ConfigError, ExperimentConfig, load_experiment
+from common.config import ConfigError, ExperimentConfig, load_experiment, parse_experiment
 from common.controllers._compile import INFOTAXIS_OP
 from common.evolution import evaluate_payload, evolve, genome_of_payload, method_of
 from common.gp import render
@@ -32,8 +32,12 @@ def test_gpi_needs_parameters_and_a_real_file() -> None:
     with pytest.raises(ValueError, match="method gpi needs"):
         ExperimentConfig(name="x", method="gpi")
     with pytest.raises(ValueError, match="not found"):
+        parse_experiment({"name": "x", "method": "gpi",
+                          "infotaxis": {"params_file": "no_such_file"}})
+    # the model itself reads nothing: an unread params_file leaves gpi without parameters
+    with pytest.raises(ValueError, match="method gpi needs"):
         ExperimentConfig.model_validate({"name": "x", "method": "gpi",
-                                         "infotaxis": {"params_file": "no_such_file"}})
+                                         "infotaxis": {"params_file": "ei_stable_corner"}})
     with pytest.raises(ValueError, match="all of df, r, tau"):
         ExperimentConfig.model_validate({"name": "x", "infotaxis": {"df": 1.0}})
     assert issubclass(ConfigError, ValueError)
@@ -43,8 +47,8 @@ def test_params_file_from_an_ei_run(tmp_path) -> None:  # type: ignore[no-untype
     path = tmp_path / "best.json"
     path.write_text(json.dumps({"format": "plumeforge.infotaxis-params/1", "df": 0.5,
                                 "r": 12.0, "tau": 40.0}))
-    exp = ExperimentConfig.model_validate({"name": "x", "method": "gpi",
-                                           "infotaxis": {"params_file": str(path)}})
+    exp = parse_experiment({"name": "x", "method": "gpi",
+                            "infotaxis": {"params_file": str(path)}})
     again = ExperimentConfig.model_validate_json(exp.model_dump_json())  # what a worker gets
     assert (again.infotaxis.df, again.infotaxis.r, again.infotaxis.tau) == (0.5, 12.0, 40.0)
 
@@ -52,8 +56,8 @@ def test_params_file_from_an_ei_run(tmp_path) -> None:  # type: ignore[no-untype
 @pytest.mark.parametrize("method", ["ei", "idb", "gpi", "gp"])
 def test_every_method_through_the_facade(method: str) -> None:
     extra = {"infotaxis": {"params_file": "ei_stable_corner"}} if method == "gpi" else {}
-    exp = ExperimentConfig(name="t", method=method, population=12, generations=2,
-                           evaluations=1, seed=3, **extra)
+    exp = parse_experiment({"name": "t", "method": method, "population": 12, "generations": 2,
+                            "evaluations": 1, "seed": 3, **extra})
     engine = method_of(exp)
     state = engine.init()
     payloads = engine.ask(state)
