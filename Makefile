@@ -30,10 +30,14 @@ $(CHROMIUM):
 	  { $(SUDO) apt-get update -qq && \
 	    $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
+# The numba kernels compile (about a minute on a fresh checkout) while the linters run;
+# pytest then finds them cached (tests/warm_kernels.py; its conftest hook is ~1 s then).
 test: $(STAMP) $(CHROMIUM)
-	$(VENV)/bin/ruff check .
-	$(VENV)/bin/mypy
-	PYTHONPATH=. $(VENV)/bin/lint-imports
+	@$(VENV)/bin/python -m tests.warm_kernels > /dev/null & warm=$$!; \
+	  $(VENV)/bin/ruff check . && $(VENV)/bin/mypy && PYTHONPATH=. $(VENV)/bin/lint-imports; \
+	  linted=$$?; wait $$warm; warmed=$$?; \
+	  [ $$warmed = 0 ] || echo "warming the numba kernels failed (python -m tests.warm_kernels)"; \
+	  [ $$linted = 0 ] && [ $$warmed = 0 ]
 	$(VENV)/bin/pytest -n 2 --dist loadfile
 
 # make screenshots   run the browser tests, which take the dashboard's pictures in

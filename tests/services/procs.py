@@ -6,6 +6,7 @@ Every process is started with a bounded lifetime and killed in teardown.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import signal
@@ -109,11 +110,19 @@ def last_json(path: Path) -> list[dict[str, Any]]:
 
 def local_reference(exp: str | Path) -> dict[str, Any]:
     """The result of the plain ask → evaluate → tell loop (common.evolution.evolve, one
-    process, here): an implementation independent of the coordinator's run loop."""
+    process, here): an implementation independent of the coordinator's run loop. Computed
+    once per experiment (its validated JSON) in a test process: the fault tests share one."""
     from common.config import load_experiment
+
+    return dict(_reference(load_experiment(exp).model_dump_json()))
+
+
+@functools.lru_cache(maxsize=8)
+def _reference(exp_json: str) -> dict[str, Any]:
+    from common.config import ExperimentConfig
     from common.evolution import LocalEvaluator, evolve, payload_sha256, population_sha256
 
-    config = load_experiment(exp)
+    config = ExperimentConfig.model_validate_json(exp_json)
     with LocalEvaluator(config, 1) as evaluator:
         result = evolve(config, evaluator)
     return {"best_fitness": [h.best_fitness for h in result.history],

@@ -23,8 +23,8 @@ from plumeforge.cli._bench_service import (
 
 @pytest.mark.slow
 def test_bench_service_reports_paired_rounds_and_their_medians() -> None:
-    out = bench_service(generations=3, rounds=2)
-    assert out["experiment"] == "g1_stable_corner" and out["population"] == 500
+    out = bench_service("quick", generations=3, rounds=2)  # the default's logic, smaller
+    assert out["experiment"] == "quick" and out["population"] == 200
     local, service = out["local_runs_evals_per_s"], out["service_runs_evals_per_s"]
     assert len(local) == len(service) == len(out["round_ratios"]) == 2
     assert all(x > 0 for x in local + service)
