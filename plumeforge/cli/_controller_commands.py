@@ -144,9 +144,23 @@ def bench_eval_command(
     print_figures(result, as_json)
 
 
+def fidelity(
+    instances: Annotated[int, typer.Option("--instances", min=1, max=1000,
+                                           help="instances per environment and scenario")]
+    = 30,
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+) -> None:
+    """How this world compares with the thesis's: plume extent per environment, and the
+    validation of the thesis's own controllers in their scenarios (docs/fidelity.md)."""
+    from common.benchmarking import fidelity_report
+
+    print_figures(fidelity_report(instances), as_json)
+
+
 def register(app: typer.Typer, bench: typer.Typer) -> None:
     """Add this module's commands to the CLI (`bench`: the `plumeforge bench` group)."""
     app.command()(simulate)
     app.command("validate-controller")(validate_controller)
+    app.command()(fidelity)
     app.command()(evolve)
     bench.command("eval")(bench_eval_command)
