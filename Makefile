@@ -31,14 +31,15 @@ $(CHROMIUM):
 	    $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 # The numba kernels compile (about a minute on a fresh checkout) while the linters run;
-# pytest then finds them cached (tests/warm_kernels.py; its conftest hook is ~1 s then).
+# pytest then finds them cached (tests/warm_kernels.py; its conftest hook, for pytest run by
+# hand, is skipped here: PLUMEFORGE_WARM=0).
 test: $(STAMP) $(CHROMIUM)
 	@$(VENV)/bin/python -m tests.warm_kernels > /dev/null & warm=$$!; \
 	  $(VENV)/bin/ruff check . && $(VENV)/bin/mypy && PYTHONPATH=. $(VENV)/bin/lint-imports; \
 	  linted=$$?; wait $$warm; warmed=$$?; \
 	  [ $$warmed = 0 ] || echo "warming the numba kernels failed (python -m tests.warm_kernels)"; \
 	  [ $$linted = 0 ] && [ $$warmed = 0 ]
-	$(VENV)/bin/pytest -n 2 --dist loadfile
+	PLUMEFORGE_WARM=0 $(VENV)/bin/pytest -n 2 --dist loadfile
 
 # make screenshots   run the browser tests, which take the dashboard's pictures in
 #                    build/screenshots/ (git-ignored), and copy them into docs/screenshots/

@@ -17,20 +17,13 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any
 
-from common.controllers import EvaluationOutcome
-from common.evolution import evaluate_payload
+from common.evolution import evaluate_items
 from common.wire import ItemResult, JobMessage
-from services.coordinator import Coordinator, InProcessTransport
+from services.coordinator import Coordinator, InProcessLink, InProcessTransport
 from services.store import MemoryStore, Store
 from workers import Worker, warm_up
 
 __all__ = ["LocalWorkers", "PoolWorker", "local_coordinator"]
-
-
-def _evaluate(exp_json: str, generation: int,
-              items: list[tuple[int, dict[str, Any]]]) -> list[EvaluationOutcome]:
-    """A job's individuals, evaluated in a pool process."""
-    return [evaluate_payload(exp_json, generation, index, payload) for index, payload in items]
 
 
 class PoolWorker(Worker):
@@ -41,7 +34,7 @@ class PoolWorker(Worker):
         self.pool = pool
 
     def evaluate_items(self, job: JobMessage) -> list[ItemResult]:
-        outcomes = self.pool.submit(_evaluate, job.experiment, job.generation,
+        outcomes = self.pool.submit(evaluate_items, job.experiment, job.generation,
                                     [(item.index, item.payload) for item in job.items]).result()
         return [ItemResult(index=item.index, fitness=o.fitness, metrics=o.metrics)
                 for item, o in zip(job.items, outcomes, strict=True)]
@@ -59,12 +52,18 @@ class LocalWorkers:
             self.pool = ProcessPoolExecutor(processes, multiprocessing.get_context("spawn"),
                                             initializer=warm_up)
             worker, options = PoolWorker, {**options, "pool": self.pool}
-        self.workers = [worker(transport.link, transport.keys.prefix, worker_id=f"local-{k}",
+        self.links: list[InProcessLink] = []
+        self.workers = [worker(self._link, transport.keys.prefix, worker_id=f"local-{k}",
                                processes=n, where="in-process", **options) for k in range(n)]
         self._threads = [threading.Thread(target=w.run, name=w.worker_id, daemon=True)
                          for w in self.workers]
         for t in self._threads:
             t.start()
+
+    def _link(self, worker_id: str) -> InProcessLink:
+        link = self.transport.link(worker_id)
+        self.links.append(link)
+        return link
 
     def __enter__(self) -> LocalWorkers:
         return self
@@ -76,7 +75,8 @@ class LocalWorkers:
         """As on SIGTERM: finish the job in hand, give back the prefetched ones, leave."""
         for w in self.workers:
             w.stopping.set()
-            getattr(w.link, "wake", lambda: None)()
+        for link in self.links:  # a poll held for a stopping worker ends now
+            link.wake()
         for t in self._threads:
             t.join(timeout)
         if self.pool is not None:

@@ -19,13 +19,16 @@ from common.controllers import run_episode
 from common.evolution import method_of
 from common.sim import cached_instance, episode_start, plume_maps
 
-# one of each kind of run: trees (single robot, team, with Infotaxis()), the two GAs
-RUNS = {"quick": {}, "quick_team": {"robots": 3, "primitives": "osl_team"},
-        "gpi_short": {}, "ei_short": {}, "idb_short": {}, "sgp": {"algorithm": "sgp"}}
+# one of each kind of run: trees (GSynGP and SGP, one robot and a team, with Infotaxis()),
+# the two GAs: label -> (bundled experiment, overrides)
+RUNS: dict[str, tuple[str, dict[str, object]]] = {
+    "quick": ("quick", {}), "quick_team": ("quick", {"robots": 3, "primitives": "osl_team"}),
+    "sgp": ("quick", {"algorithm": "sgp"}), "gpi_short": ("gpi_short", {}),
+    "ei_short": ("ei_short", {}), "idb_short": ("idb_short", {})}
 
 
 def warm_run(name: str, overrides: dict[str, object]) -> None:
-    base = load_experiment(name.removesuffix("_team") if name != "sgp" else "quick")
+    base = load_experiment(name)
     exp = ExperimentConfig.model_validate({**base.model_dump(), "population": 10,
                                            "evaluations": 1, **overrides})
     method = method_of(exp)
@@ -43,10 +46,10 @@ def warm_run(name: str, overrides: dict[str, object]) -> None:
 
 def main() -> None:
     t0 = time.perf_counter()
-    for name, overrides in RUNS.items():
+    for label, (name, overrides) in RUNS.items():
         t = time.perf_counter()
         warm_run(name, overrides)
-        print(f"  {name}: {time.perf_counter() - t:.1f} s", flush=True)
+        print(f"  {label}: {time.perf_counter() - t:.1f} s", flush=True)
     inst = cached_instance(load_environment("stable"), 0)
     plume_maps(inst.tape, inst.world)
     print(f"numba kernels warm in {time.perf_counter() - t0:.1f} s", flush=True)

@@ -19,19 +19,21 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
+from common.controllers import EvaluationOutcome
 from common.evolution._methods import Method, evaluate_payload, method_of
 from common.evolution._payloads import payload_sha256
 
-__all__ = ["EvolutionResult", "GenerationStats", "LocalEvaluator", "evolve", "population_sha256"]
+__all__ = ["EvolutionResult", "GenerationStats", "LocalEvaluator", "evaluate_items", "evolve",
+           "population_sha256"]
 
 Payload = dict[str, Any]
 
 
-def _evaluate_chunk(exp_json: str, generation: int,
-                    chunk: list[tuple[int, Payload]]) -> list[tuple[int, float]]:
-    """Evaluate (index, payload) pairs; runs in a worker process or in-process."""
-    return [(index, evaluate_payload(exp_json, generation, index, payload).fitness)
-            for index, payload in chunk]
+def evaluate_items(exp_json: str, generation: int,
+                   items: list[tuple[int, Payload]]) -> list[EvaluationOutcome]:
+    """Evaluate (index, payload) pairs of one generation, in order; runs in a pool process
+    (this module's LocalEvaluator, plumeforge.local's PoolWorker) or in-process."""
+    return [evaluate_payload(exp_json, generation, index, payload) for index, payload in items]
 
 
 def _warm(exp_json: str) -> None:
@@ -69,15 +71,17 @@ class LocalEvaluator:
         items = list(enumerate(payloads))
         fitness = np.empty(len(items))
         if self._pool is None:
-            results = _evaluate_chunk(self.exp_json, generation, items)
+            chunks = [items]
+            results = [evaluate_items(self.exp_json, generation, items)]
         else:
             n_chunks = 4 * self.processes
             chunks = [items[k::n_chunks] for k in range(n_chunks) if items[k::n_chunks]]
-            futures = [self._pool.submit(_evaluate_chunk, self.exp_json, generation, c)
+            futures = [self._pool.submit(evaluate_items, self.exp_json, generation, c)
                        for c in chunks]
-            results = [r for f in futures for r in f.result()]
-        for index, value in results:
-            fitness[index] = value
+            results = [f.result() for f in futures]
+        for chunk, outcomes in zip(chunks, results, strict=True):
+            for (index, _), outcome in zip(chunk, outcomes, strict=True):
+                fitness[index] = outcome.fitness
         return fitness
 
 
