@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from common.config import EnvironmentConfig, load_environment, parse_environment
+from common.config import EnvironmentConfig, load_environment, with_overrides
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
@@ -26,11 +26,4 @@ def environment(name: str = "stable", **overrides: Any) -> EnvironmentConfig:
 
     ``environment("stable", **{"wind.turbulence_std_mps": 0.0})``
     """
-    data = load_environment(name).model_dump()
-    for path, value in overrides.items():
-        node = data
-        *parents, leaf = path.split(".")
-        for key in parents:
-            node = node[int(key)] if isinstance(node, list) else node[key]
-        node[leaf] = value
-    return parse_environment(data, f"{name}+overrides")
+    return with_overrides(load_environment(name), overrides)

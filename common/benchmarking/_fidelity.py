@@ -12,17 +12,20 @@ Two kinds of figures, both from instances 0..N−1 of each scenario:
   6.1–6.6 in the stable environment, 6.1–6.9 in the wind tunnel (thesis
   6.1), and a random walk as the baseline.
 
-It measures the world as it is configured; it changes nothing.
+It measures the world as it is configured, or with `world` overrides (dotted
+environment fields, e.g. ``{"sensor.filter_alpha": 1.0}``) applied to every
+environment: how the readings of docs/fidelity.md were compared.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from common.config import load_environment, load_experiment
+from common.config import EnvironmentConfig, load_environment, load_experiment, with_overrides
 from common.controllers import Scenario, compile_controller, load_named_controller, validate
 from common.evolution import method_of, payload_of_genome
 from common.sim import cached_instance, plume_maps
@@ -56,8 +59,16 @@ WIND_TUNNEL: dict[str, tuple[str, int, str | None]] = {
 }
 
 
-def _one_plume(env_name: str, seed: int) -> dict[str, float]:
-    env = load_environment(env_name)
+World = Mapping[str, Any]  # dotted environment field -> value, for every environment
+
+
+def _environment(name: str, world: World) -> EnvironmentConfig:
+    env = load_environment(name)
+    return with_overrides(env, world, "world") if world else env
+
+
+def _one_plume(env_name: str, seed: int, world: World) -> dict[str, float]:
+    env = _environment(env_name, world)
     inst = cached_instance(env, seed)
     maps = plume_maps(inst.tape, inst.world, cell_m=1.0)
     cell = maps.cell_m
@@ -78,11 +89,11 @@ def _one_plume(env_name: str, seed: int) -> dict[str, float]:
     return out
 
 
-def plume_figures(instances: int = 30) -> dict[str, float]:
+def plume_figures(instances: int = 30, world: World | None = None) -> dict[str, float]:
     """Per thesis environment, each plume figure's mean over instances 0..instances−1."""
     out: dict[str, float] = {}
     for env in PLUME_ENVIRONMENTS:
-        rows = [_one_plume(env, seed) for seed in range(instances)]
+        rows = [_one_plume(env, seed, world or {}) for seed in range(instances)]
         for key in rows[0]:
             name = "reaches_wall_fraction" if key == "reaches_wall" else key
             out[f"{env}_{name}"] = round(float(np.mean([r[key] for r in rows])), 4)
@@ -99,15 +110,16 @@ def _controller(name: str, gpi: str | None, environment: str) -> Any:
 
 
 def _validated(name: str, environment: str, start: str, robots: int, gpi: str | None,
-               instances: int) -> dict[str, Any]:
+               instances: int, world: World) -> dict[str, Any]:
     ctl = _controller(name, gpi, environment)
-    summary = validate(ctl, Scenario(load_environment(environment), start, robots),
+    summary = validate(ctl, Scenario(_environment(environment, world), start, robots),
                        instances).summary()
     return {"success": round(summary["success_rate"], 4),
             "median_s": summary["median_duration_s"]}
 
 
-def controller_figures(instances: int = 30) -> dict[str, Any]:
+def controller_figures(instances: int = 30, world: World | None = None,
+                       only: tuple[str, ...] = ()) -> dict[str, Any]:
     """`<controller>_<environment>_<start>_success` and `..._median_s` of every thesis
     controller in its own scenario, and of the chapter-6 ones in the wind tunnel."""
     out: dict[str, Any] = {}
@@ -116,13 +128,16 @@ def controller_figures(instances: int = 30) -> dict[str, Any]:
     runs += [(n, "wind_tunnel", start, robots, gpi)
              for n, (start, robots, gpi) in WIND_TUNNEL.items()]
     for name, env, start, robots, gpi in runs:
-        figures = _validated(name, env, start, robots, gpi, instances)
+        if only and name not in only:
+            continue
+        figures = _validated(name, env, start, robots, gpi, instances, world or {})
         for key, value in figures.items():
             out[f"{name}_{env}_{start}_{key}"] = value
     return out
 
 
-def fidelity_report(instances: int = 30) -> dict[str, Any]:
+def fidelity_report(instances: int = 30, world: World | None = None) -> dict[str, Any]:
     """Everything above, with how many instances each figure comes from."""
     return {"instances": instances, "detectable_frequency": DETECTABLE,
-            **plume_figures(instances), **controller_figures(instances)}
+            "world": dict(world or {}),
+            **plume_figures(instances, world), **controller_figures(instances, world)}

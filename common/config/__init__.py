@@ -29,6 +29,7 @@ from common.config._loading import (
     load_experiment,
     parse_environment,
     parse_experiment,
+    with_overrides,
 )
 from common.config._paths import ConfigError, configs_dir
 
@@ -59,4 +60,5 @@ __all__ = [
     "read_infotaxis_params",
     "register_method_name",
     "resolve_params_file",
+    "with_overrides",
 ]

@@ -8,6 +8,8 @@ noise).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -85,6 +87,12 @@ class WindConfig(_Model):
     # normal component that would enter is held at 0), or every edge copying ("neumann");
     # docs/simulator.md, "Wind boundaries"
     boundary: Literal["inflow", "outflow", "neumann"] = "inflow"
+    # the meandering noise of each step (thesis 2.1.1.1: "zero-mean Gaussian noises [added]
+    # to the wind velocity vectors"): N(0, W_v) on u and on v ("components"), or the
+    # vector turned by N(0, angle_noise_rad) and its speed changed by N(0, W_v) ("polar",
+    # as the author's public generator does); docs/fidelity.md, "Wind noise"
+    noise: Literal["components", "polar"] = "components"
+    angle_noise_rad: Annotated[float, Field(ge=0, le=3.2)] = 0.075
 
 
 class FilamentConfig(_Model):
@@ -107,9 +115,26 @@ class SourceConfig(_Model):
 
 
 class SensorConfig(_Model):
-    """Gas sensor (low-pass, thresholds; thesis 2.1.1.3) and laser range finder."""
+    """Gas sensor (low-pass, thresholds; thesis 2.1.1.3) and laser range finder.
 
-    filter_alpha: Annotated[float, Field(gt=0, le=1)] = 0.5
+    The readings of what the thesis leaves open are named options (docs/fidelity.md):
+    `concentration_scale`, `filter_alpha`, `filter_input` and `last_detection_s`.
+    """
+
+    # multiplies every filament's concentration: 1 reads the thesis's Q̄ (mg/s) and
+    # thresholds (ng/m³) as SI units, whose stable plume reaches the downwind wall in every
+    # instance; 1.4e-5 (the default) is the largest scale at which it does so in a minority,
+    # as the thesis describes; docs/fidelity.md, "Concentration scale"
+    concentration_scale: Annotated[float, Field(gt=0, le=1)] = 1.4e-5
+    # the low-pass filter's α (thesis eq. 2.12 gives none; the author's code configures
+    # 1.0): 1 is no filter
+    filter_alpha: Annotated[float, Field(gt=0, le=1)] = 1.0
+    # what the low-pass filters: the concentration as it is ("raw"), or clipped at the
+    # saturation threshold first ("saturated"), as a sensor that saturates would
+    filter_input: Literal["raw", "saturated"] = "raw"
+    # when the robot last sensed odour at t = 0 (s; negative = before the start); None:
+    # never, so HSO(t) is false until the first detection (thesis 6.2, Algorithm 6.2)
+    last_detection_s: Annotated[float | None, Field(ge=-36_000, le=0)] = None
     detection_threshold_ngm3: Annotated[float, Field(ge=0)] = 10.0  # D_t
     saturation_threshold_ngm3: Annotated[float, Field(gt=0)] = 500.0  # S_t
     laser_beams: Annotated[int, Field(ge=1, le=360)] = 9
@@ -131,7 +156,14 @@ class RobotConfig(_Model):
 
     radius_m: Annotated[float, Field(gt=0, le=5)] = 0.08
     max_speed_mps: Annotated[float, Field(gt=0, le=10)] = 0.5
+    # how fast the robot turns in place before it moves; None: at once (it faces its
+    # direction of motion within the step); docs/fidelity.md, "Kinematics"
+    turn_rate_radps: Annotated[float | None, Field(gt=0, le=100)] = None
     obstacle_influence_m: Annotated[float, Field(gt=0, le=10)] = 0.6
+    # the turn between a spiral's consecutive segments: 90°, a rectilinear spiral (thesis
+    # 4.2.1: "makes a rectilinear spiral"); 60° closes the 6 segments of a spiral with
+    # dis_inc = 0 into a hexagon (the earlier default); docs/fidelity.md, "Spiral"
+    spiral_turn_deg: Annotated[float, Field(gt=0, lt=180)] = 90.0
 
 
 class EnvironmentConfig(_Model):
@@ -150,6 +182,9 @@ class EnvironmentConfig(_Model):
     warmup_s: Annotated[float | None, Field(ge=0, le=36_000)] = None
     success_radius_m: Annotated[float, Field(gt=0, le=100)] = 0.5
     start_regions: dict[str, Annotated[list[Rect], Field(min_length=1)]] = {}
+    # D of the fitness functions: the largest distance from the instance's source to a
+    # point of the arena (thesis 4.2.1.1), or the arena's diagonal (the earlier default)
+    fitness_distance: Literal["farthest_from_source", "diagonal"] = "farthest_from_source"
 
     @model_validator(mode="after")
     def _inside_arena(self) -> EnvironmentConfig:
@@ -174,10 +209,16 @@ class EnvironmentConfig(_Model):
         speed = max(self.wind.speed_mps, 0.1)
         return round(1.5 * self.arena.width_m / speed / self.dt_s) * self.dt_s
 
-    @property
-    def max_distance_m(self) -> float:
-        """D of the fitness functions: the arena's diagonal."""
-        return float((self.arena.width_m**2 + self.arena.height_m**2) ** 0.5)
+    def max_distance_m(self, sources: Sequence[Sequence[float]]) -> float:
+        """D of the fitness functions for an instance whose sources are at `sources` (m):
+        the largest distance from a source to a corner of the arena (with one source, the
+        largest possible distance to it), or the arena's diagonal."""
+        w, h = self.arena.width_m, self.arena.height_m
+        if self.fitness_distance == "diagonal" or len(sources) == 0:
+            return float(math.hypot(w, h))
+        corners = ((0.0, 0.0), (w, 0.0), (0.0, h), (w, h))
+        return max(math.hypot(cx - float(sx), cy - float(sy))
+                   for sx, sy in sources for cx, cy in corners)
 
 
 def _check_inside(field: str, rect: Rect, width: float, height: float) -> None:

@@ -124,6 +124,11 @@ class ExperimentConfig(_Model):
     generations: Annotated[int, Field(ge=1, le=100_000)] = 100
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     instance_pool: Annotated[int, Field(ge=1, le=10_000)] = 30
+    # a trial's evaluation e starts from the same poses (and motion noise) in every
+    # generation ("per_trial": one instance per trial, differing in the robots' initial
+    # pose, thesis 4.2.1.2), or from new ones for each individual and generation
+    # ("per_evaluation", the earlier default); docs/fidelity.md, "Start poses"
+    start_poses: Literal["per_trial", "per_evaluation"] = "per_trial"
     validation_instances: Annotated[int, Field(ge=1, le=10_000)] = 30
     mutation: Literal["chapter3", "chapter4"] = "chapter4"
     crossover_rate: Annotated[float, Field(ge=0, le=1)] = 0.7

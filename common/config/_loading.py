@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,7 @@ __all__ = [
     "load_experiment",
     "parse_environment",
     "parse_experiment",
+    "with_overrides",
 ]
 
 
@@ -52,6 +54,30 @@ def parse_environment(data: dict[str, Any], source: str = "<config>") -> Environ
         return EnvironmentConfig.model_validate(data)
     except ValidationError as err:
         raise ConfigError(format_validation_error(err, source)) from None
+
+
+def with_overrides(config: EnvironmentConfig, overrides: Mapping[str, Any],
+                   source: str = "overrides") -> EnvironmentConfig:
+    """`config` with dotted-path fields replaced and validated again, e.g.
+    ``{"sensor.filter_alpha": 1.0, "sources.0.emission_mgps": 0.1}``; ConfigError naming
+    a path that is not a field, or a value that is not allowed."""
+    data = config.model_dump()
+    for path, value in overrides.items():
+        node: Any = data
+        *parents, leaf = path.split(".")
+        try:
+            for key in parents:
+                node = node[int(key)] if isinstance(node, list) else node[key]
+            if isinstance(node, list):
+                node[int(leaf)] = value
+            elif leaf not in node:
+                raise KeyError(leaf)
+            else:
+                node[leaf] = value
+        except (KeyError, IndexError, ValueError, TypeError):
+            raise ConfigError(f"{source}: {path!r} is not a field of environment "
+                              f"{config.name!r}") from None
+    return parse_environment(data, f"{config.name}+{source}")
 
 
 def _read_yaml(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any]]:

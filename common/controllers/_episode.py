@@ -56,6 +56,7 @@ class EpisodeResult:
     cross_n: np.ndarray
     down_n: np.ndarray
     trajectory: np.ndarray | None  # float32 [steps + 1, n, 3]: x, y, sensing
+    max_distance_m: float  # D of the fitness functions on this instance
     infotaxis: InfotaxisBuffers | None = None  # final maps / wind estimates, Infotaxis trees
 
     @property
@@ -95,7 +96,7 @@ def _episode_arrays(ctl: CompiledController, tape: PlumeTape, world: World, pose
         fs[r, Y] = poses[r, 1]
         fs[r, HX] = np.cos(poses[r, 2])
         fs[r, HY] = np.sin(poses[r, 2])
-        fs[r, LAST_ODOUR] = -1e30
+        fs[r, LAST_ODOUR] = world.last_detection_s
         ist[r, SUCCESS] = -1
     snap = np.zeros((n, 3))
     traj = np.zeros((n_steps + 1 if record else 0, n, 3), dtype=np.float32)
@@ -139,5 +140,6 @@ def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: n
         final_distance_m=final, n_so=fs[:, N_SO], n_nso=fs[:, N_NSO], up_s=fs[:, UP_S],
         cross_s=fs[:, CROSS_S], down_s=fs[:, DOWN_S], up_n=fs[:, UP_N],
         cross_n=fs[:, CROSS_N], down_n=fs[:, DOWN_N], trajectory=traj if record else None,
+        max_distance_m=instance.config.max_distance_m(instance.tape.sources.tolist()),
         infotaxis=info if ctl.infotaxis.size else None,
     )

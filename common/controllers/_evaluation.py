@@ -2,11 +2,14 @@
 
 Seeds. A run with seed s evolves on instance s mod `instance_pool` of its
 environment: each trial of the thesis has one instance, whose source stays
-fixed for all of that trial's evaluations. Evaluation e of individual i in
-generation g draws its start poses from `default_rng([s, g, i, e])` (so the
-corner alternates with e's parity) and its motion noise from
-`derive_seed(s, g, i, e)`. Nothing depends on which process evaluates what,
-so a run gives the same numbers on 1 worker or 20.
+fixed for all of that trial's evaluations. Evaluation e (the corner alternates
+with e's parity) draws its start poses and its motion noise from one seed
+tuple: (s, e) when the scenario's `start_poses` is "per_trial" (the thesis's
+instance "differing in the initial pose of the robot", 4.2.1.2: the same
+controller then scores the same fitness in every generation), or
+(s, g, i, e) for individual i of generation g when it is "per_evaluation".
+Nothing depends on which process evaluates what, so a run gives the same
+numbers on 1 worker or 20.
 
 Validation runs a controller once on each of instances 0..n−1 (the
 scenario's "30 instances"), evaluation k on instance k, with poses and noise
@@ -16,7 +19,7 @@ from fixed validation seeds, and a team succeeding when any robot arrives.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from scipy.spatial.distance import pdist
@@ -49,6 +52,14 @@ class Scenario:
     fitness: FitnessName = "F2"
     evaluations: int = 3
     instance_pool: int = 30
+    start_poses: Literal["per_trial", "per_evaluation"] = "per_trial"
+
+    def evaluation_seed(self, run_seed: int, generation: int, individual: int,
+                        evaluation: int) -> tuple[int, ...]:
+        """The seed tuple of an evaluation's start poses and motion noise."""
+        if self.start_poses == "per_trial":
+            return (run_seed, evaluation)
+        return (run_seed, generation, individual, evaluation)
 
     def __post_init__(self) -> None:
         if self.start not in self.environment.start_regions:
@@ -86,7 +97,8 @@ def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generat
     values, metrics = [], []
     for e in range(scenario.evaluations):
         poses, seed = episode_start(env, scenario.start, e, scenario.robots,
-                                    (run_seed, generation, individual, e), instance.world)
+                                    scenario.evaluation_seed(run_seed, generation, individual,
+                                                             e), instance.world)
         res = run_episode(ctl, instance, poses, seed)
         metrics.append(_scored(res, scenario, "all"))
         values.append(metrics[-1]["fitness"])

@@ -43,7 +43,7 @@ def fitness_terms(res: EpisodeResult, config: EnvironmentConfig,
     lost = float(res.cross_n.sum() + res.down_n.sum())
     l_term = 1.0 - lost / (2.0 * step_m * n_nso) if n_nso else 1.0
     return {
-        "d_over_D": res.mean_final_distance_m / config.max_distance_m,
+        "d_over_D": res.mean_final_distance_m / res.max_distance_m,
         "t_over_T": t / config.time_limit_s,
         "tp_over_t": t_p / t if t > 0 else 0.0,
         "u": u,

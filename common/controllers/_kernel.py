@@ -8,8 +8,9 @@ Semantics (docs/controllers.md has the full table):
   the second; `Progn` runs both. The first terminal reached starts a motion;
   the walk resumes after it once the motion ends, and when the tree finishes
   it restarts at the root. Perceptions are read when their node is reached.
-- A motion lasts the steps its distance needs at 0.5 m/s (at least one) and
-  ends early on arrival. `spiral` runs its segments one after the other and
+- A motion lasts the steps its distance needs at 0.5 m/s (at least one),
+  plus those of turning towards it when the robot turns at a finite rate,
+  and ends early on arrival. `spiral` runs its segments one after the other and
   checks its termination before each one (before the first one too, so a
   spiral whose condition already holds stands still for one step).
 - Teammates are seen as they were at the start of the step, so the robots'
@@ -40,13 +41,12 @@ from common.sim import (
     PlumeTape,
     World,
     anemometer,
-    concentration_at,
     drive_step,
     hot_kernel,
     motion_budget,
     near_source,
-    sensor_output,
-    sensor_update,
+    sense,
+    turn_steps,
 )
 
 __all__ = ["F_COLUMNS", "I_COLUMNS", "MOTION_NONE", "run_episode_kernel"]
@@ -61,10 +61,7 @@ I_COLUMNS = 8
 MOTION_NONE, MOTION_MOVE, MOTION_SPIRAL_RUN, MOTION_SPIRAL_NEXT = range(4)
 TERM_C, TERM_SO, TERM_PL, TERM_HSO = range(4)
 NT_ALL, NT_SO, NT_NSO = range(3)
-_NEVER = -1e30
 _OFFSET = math.pi / 4  # wander / moveRandom offsets are U[−45°, 45°]
-_COS60 = 0.5
-_SIN60 = math.sqrt(3.0) / 2.0
 _WANDER_M = 0.5
 _SPIRAL_FIRST_M = 0.5
 _SPIRAL_SEGMENTS = 6
@@ -121,10 +118,14 @@ def _term_holds(term: int, t: float, fs: np.ndarray, r: int, now: float) -> bool
 @njit(cache=True, inline="always")
 def _set_goal(fs: np.ndarray, ist: np.ndarray, r: int, dx: float, dy: float, length: float,
               world: World, dt: float) -> None:
-    """Goal `length` m along the unit (dx, dy); lasts at least one step."""
+    """Goal `length` m along the unit (dx, dy); lasts at least one step, and the steps of
+    turning towards it."""
     fs[r, GX] = fs[r, X] + length * dx
     fs[r, GY] = fs[r, Y] + length * dy
     ist[r, LEFT] = max(1, motion_budget(length, world, dt))
+    if length != 0.0:
+        sign = 1.0 if length > 0.0 else -1.0
+        ist[r, LEFT] += turn_steps(world, fs[r, HX], fs[r, HY], sign * dx, sign * dy, dt)
 
 
 @njit(cache=True, inline="always")
@@ -142,6 +143,9 @@ def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.
         fs[r, GY] = gy
         dist = math.sqrt((gx - fs[r, X]) ** 2 + (gy - fs[r, Y]) ** 2)
         ist[r, LEFT] = max(1, motion_budget(dist, world, dt))
+        if dist > 1e-9:
+            ist[r, LEFT] += turn_steps(world, fs[r, HX], fs[r, HY], (gx - fs[r, X]) / dist,
+                                       (gy - fs[r, Y]) / dist, dt)
         return
     wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
     speed = math.sqrt(wu * wu + wv * wv)
@@ -205,10 +209,10 @@ def _next_segment(fs: np.ndarray, ist: np.ndarray, r: int, now: float, world: Wo
             _set_goal(fs, ist, r, 1.0, 0.0, 0.0, world, dt)
             return True
         return False
-    if seg > 0:  # rectilinear spiral: each segment turns 60° left of the previous one
+    if seg > 0:  # each segment turns left of the previous one by the world's spiral turn
         dx, dy = fs[r, SDX], fs[r, SDY]
-        fs[r, SDX] = _COS60 * dx - _SIN60 * dy
-        fs[r, SDY] = _SIN60 * dx + _COS60 * dy
+        fs[r, SDX] = world.spiral_cos * dx - world.spiral_sin * dy
+        fs[r, SDY] = world.spiral_sin * dx + world.spiral_cos * dy
     length = _SPIRAL_FIRST_M + (seg % _SPIRAL_SEGMENTS) * fs[r, DIS_INC]
     _set_goal(fs, ist, r, fs[r, SDX], fs[r, SDY], length, world, dt)
     ist[r, SEG] = seg + 1
@@ -280,9 +284,7 @@ def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, f
         for r in range(n):  # sense, in the frame of this step
             if ist[r, SUCCESS] >= 0:
                 continue
-            fs[r, GAS] = sensor_update(fs[r, GAS], concentration_at(tape, step, fs[r, X],
-                                       fs[r, Y]), world.filter_alpha)
-            on = sensor_output(fs[r, GAS], world.detection_ngm3, world.saturation_ngm3) > 0.0
+            fs[r, GAS], on = sense(tape, world, step, fs[r, X], fs[r, Y], fs[r, GAS])
             fs[r, SENSING] = 1.0 if on else 0.0
             if on:
                 fs[r, LAST_ODOUR] = now
@@ -314,10 +316,10 @@ def run_episode_kernel(ctl: CompiledController, tape: PlumeTape, world: World, f
                 _decide(ctl, fs, ist, snap, r, step, seed, tape, world, info)
             x0 = fs[r, X]
             y0 = fs[r, Y]
-            nx, ny, ex, ey, arrived = drive_step(world, x0, y0, fs[r, GX], fs[r, GY], dt)
-            if nx != x0 or ny != y0:
-                fs[r, HX] = ex
-                fs[r, HY] = ey
+            nx, ny, hx, hy, arrived = drive_step(world, x0, y0, fs[r, HX], fs[r, HY],
+                                                 fs[r, GX], fs[r, GY], dt)
+            fs[r, HX] = hx
+            fs[r, HY] = hy
             fs[r, X] = nx
             fs[r, Y] = ny
             ist[r, LEFT] -= 1

@@ -1,5 +1,6 @@
 """Evolution runs: the methods (engines, payloads, controllers) and the local loop."""
 
+from common.evolution._cache import CachePlan, EvaluationCache
 from common.evolution._local import (
     EvolutionResult,
     GenerationStats,
@@ -25,6 +26,8 @@ from common.evolution._payloads import genome_of_payload, payload_of_genome, pay
 
 __all__ = [
     "METHODS",
+    "CachePlan",
+    "EvaluationCache",
     "EvolutionResult",
     "GenerationStats",
     "LocalEvaluator",

@@ -20,6 +20,7 @@ import numpy as np
 
 from common.config import ExperimentConfig
 from common.controllers import EvaluationOutcome
+from common.evolution._cache import EvaluationCache
 from common.evolution._methods import Method, evaluate_payload, method_of
 from common.evolution._payloads import payload_sha256
 
@@ -98,13 +99,18 @@ class GenerationStats:
     evaluations: int
     seconds: float
     diversity: float  # distinct genotypes / population size (1: all different)
+    cache_hits: int = 0  # of the evaluations, those the evaluation cache answered
+
+    @property
+    def cache_hit_rate(self) -> float:
+        return self.cache_hits / self.evaluations if self.evaluations else 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
 
 
 def generation_stats(engine: Method, state: Any, generation: int, evaluations: int,
-                     seconds: float) -> GenerationStats:
+                     seconds: float, cache_hits: int = 0) -> GenerationStats:
     """Statistics of the population held by `state` after a tell.
 
     Read from the state itself (no payloads built): the coordinator computes
@@ -115,7 +121,8 @@ def generation_stats(engine: Method, state: Any, generation: int, evaluations: i
     best = int(np.argmin(f))
     distinct = len(set(engine.genotype_keys(state))) / len(f)  # = distinct payload reprs
     return GenerationStats(generation, float(f[best]), float(np.mean(f)), float(np.median(f)),
-                           float(sizes.mean()), int(sizes[best]), evaluations, seconds, distinct)
+                           float(sizes.mean()), int(sizes[best]), evaluations, seconds, distinct,
+                           cache_hits)
 
 
 def population_sha256(engine: Method, state: Any) -> str:
@@ -137,16 +144,27 @@ class EvolutionResult:
 
 def evolve(exp: ExperimentConfig, evaluator: Callable[[Sequence[Payload], int], np.ndarray],
            on_generation: Callable[[GenerationStats], None] | None = None) -> EvolutionResult:
-    """Run `exp.generations` ask/evaluate/tell rounds from `exp.seed`."""
+    """Run `exp.generations` ask/evaluate/tell rounds from `exp.seed`.
+
+    With the evaluation cache on (per-trial poses), `evaluator` gets only the
+    individuals the cache does not answer; their evaluations then do not depend on
+    their index in the ask list, so the position in what it gets serves as one.
+    """
     engine = method_of(exp)
     state = engine.init()
+    cache: EvaluationCache[float] = EvaluationCache(engine.cache_key)
     history = []
     for generation in range(exp.generations):
         t0 = time.perf_counter()
         payloads = engine.ask(state)
-        state = engine.tell(state, evaluator(payloads, generation))
+        plan = cache.plan(payloads)
+        todo = [payloads[i] for i in plan.evaluate]
+        values = evaluator(todo, generation) if todo else np.zeros(0)
+        done = plan.complete(dict(zip(plan.evaluate, (float(v) for v in values), strict=True)))
+        fitness = np.array([done[i] for i in range(len(payloads))])
+        state = engine.tell(state, fitness)
         stats = generation_stats(engine, state, generation, len(payloads),
-                                 time.perf_counter() - t0)
+                                 time.perf_counter() - t0, plan.hits)
         history.append(stats)
         if on_generation is not None:
             on_generation(stats)

@@ -47,7 +47,7 @@ from common.controllers import (
     write_controller,
 )
 from common.evolution._parameters import format_infotaxis_genes, parse_infotaxis_genes
-from common.evolution._payloads import genome_of_payload, payload_of_genome
+from common.evolution._payloads import genome_of_payload, payload_of_genome, payload_sha256
 from common.ga import GAConfig, GAEngine, ga_state_from_bytes, ga_state_to_bytes
 from common.gp import (
     GPConfig,
@@ -84,7 +84,7 @@ _ROUNDING = 1e-6  # slack for float sums at the bounds (t/T = 1 when time runs o
 def scenario_of(exp: ExperimentConfig) -> Scenario:
     """The scenario (environment, start, robots, fitness) of an experiment."""
     return Scenario(load_environment(exp.environment), exp.start, exp.robots, exp.fitness,
-                    exp.evaluations, exp.instance_pool)
+                    exp.evaluations, exp.instance_pool, exp.start_poses)
 
 
 def plume_model_of(exp: ExperimentConfig, genes: list[float] | None = None) -> PlumeModel:
@@ -204,6 +204,14 @@ class Method(ABC):
         """Fitness and per-evaluation metrics of individual `index` of `generation`."""
         return evaluate(self.controller(payload), self.scenario, self.exp.seed, generation,
                         index)
+
+    def cache_key(self, payload: Payload) -> str | None:
+        """Equal for two individuals whose evaluations in this run are equal (the
+        evaluation cache, common/evolution/_cache.py): the individual without its introns,
+        when start poses are per trial; None when every evaluation draws its own."""
+        if self.scenario.start_poses != "per_trial":
+            return None
+        return payload_sha256(self.simplified(payload))
 
     # -- what the run's numbers mean -------------------------------------------------------
     @cached_property
@@ -443,6 +451,10 @@ class DetectionMapGAMethod(InfotaxisGAMethod):
                                    self.exp.seed % self.scenario.instance_pool)
         rmse = idb_rmse(plume_model_of(self.exp, self.genes(payload)), instance)
         return EvaluationOutcome(rmse, [{"fitness": rmse, "rmse": rmse}])
+
+    def cache_key(self, payload: Payload) -> str | None:
+        """The genes: an RMSE on the run's instance involves no start pose."""
+        return payload_sha256(payload)
 
     def fitness_range(self) -> tuple[float, float]:
         """An RMSE between two maps of probabilities, in [0, 1]."""

@@ -12,15 +12,22 @@ from common.sim._generate import (
     draw_sources,
     generate_instance,
     make_world,
+    polar_noise,
 )
 from common.sim._geometry import clearance, raycast
 from common.sim._jit import hot_kernel
 from common.sim._maps import PlumeMaps, plume_maps
-from common.sim._motion import drive_step, motion_budget
+from common.sim._motion import drive_step, motion_budget, turn_steps
 from common.sim._scripted import near_source, surge_cast_episode
-from common.sim._sensing import anemometer, concentration_at, sensor_output, sensor_update
+from common.sim._sensing import (
+    anemometer,
+    concentration_at,
+    sense,
+    sensor_output,
+    sensor_update,
+)
 from common.sim._start import episode_start, start_poses, start_rect
-from common.sim._tape import PlumeTape, World, tape_nbytes
+from common.sim._tape import NEVER_S, PlumeTape, World, tape_nbytes
 from common.sim._wind import (
     BOUNDARY_INFLOW,
     BOUNDARY_NEUMANN,
@@ -35,6 +42,7 @@ __all__ = [
     "BOUNDARY_INFLOW",
     "BOUNDARY_NEUMANN",
     "BOUNDARY_OUTFLOW",
+    "NEVER_S",
     "PUFF_NORM",
     "EnvironmentInstance",
     "PlumeMaps",
@@ -58,8 +66,10 @@ __all__ = [
     "motion_budget",
     "near_source",
     "plume_maps",
+    "polar_noise",
     "raycast",
     "remove_outside",
+    "sense",
     "sensor_output",
     "sensor_update",
     "stable_substeps",
@@ -67,5 +77,6 @@ __all__ = [
     "start_rect",
     "surge_cast_episode",
     "tape_nbytes",
+    "turn_steps",
     "wind_substep",
 ]

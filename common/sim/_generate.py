@@ -23,7 +23,7 @@ from common.sim._filaments import (
     filament_reach2,
     remove_outside,
 )
-from common.sim._tape import PlumeTape, World, tape_nbytes
+from common.sim._tape import NEVER_S, PlumeTape, World, tape_nbytes
 from common.sim._wind import (
     BOUNDARY_INFLOW,
     BOUNDARY_NEUMANN,
@@ -35,7 +35,7 @@ from common.sim._wind import (
 )
 
 __all__ = ["EnvironmentInstance", "derive_seed", "generate_instance", "kernel_seed",
-           "make_world"]
+           "make_world", "polar_noise"]
 
 
 def derive_seed(*parts: int) -> int:
@@ -77,6 +77,7 @@ def make_world(config: EnvironmentConfig) -> World:
         circles=np.array(circles, dtype=np.float64).reshape(-1, 3),
         robot_radius_m=r.radius_m,
         max_speed_mps=r.max_speed_mps,
+        turn_rate_radps=0.0 if r.turn_rate_radps is None else r.turn_rate_radps,
         influence_m=r.obstacle_influence_m,
         laser_beams=s.laser_beams,
         laser_range_m=s.laser_range_m,
@@ -84,9 +85,13 @@ def make_world(config: EnvironmentConfig) -> World:
         beam_cos=np.cos(offsets),
         beam_sin=np.sin(offsets),
         filter_alpha=s.filter_alpha,
+        filter_saturated=s.filter_input == "saturated",
         detection_ngm3=s.detection_threshold_ngm3,
         saturation_ngm3=s.saturation_threshold_ngm3,
+        last_detection_s=NEVER_S if s.last_detection_s is None else s.last_detection_s,
         success_radius_m=config.success_radius_m,
+        spiral_cos=math.cos(math.radians(r.spiral_turn_deg)),
+        spiral_sin=math.sin(math.radians(r.spiral_turn_deg)),
     )
 
 
@@ -105,7 +110,9 @@ def generate_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstan
     ny, nx = grid_shape(config.arena.width_m, config.arena.height_m, w.grid_spacing_m)
     n_sub = stable_substeps(config.dt_s, w.grid_spacing_m, w.diffusivity_m2ps, w.speed_mps)
     f = config.filaments
-    q_ng = np.array([s.emission_mgps * 1e6 / s.filament_rate_hz for s in config.sources])
+    scale = config.sensor.concentration_scale
+    q_ng = np.array([s.emission_mgps * 1e6 * scale / s.filament_rate_hz
+                     for s in config.sources])
     rate = np.array([s.filament_rate_hz for s in config.sources])
     n_warm = round(config.effective_warmup_s / config.dt_s)
     boundary = _BOUNDARIES[w.boundary]
@@ -113,15 +120,20 @@ def generate_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstan
     # Wind noise N(0, Wv) for every step and vertex, drawn by numpy's PCG64 (a
     # vectorised ziggurat, ~5x faster than numba's per-draw normal).
     rng = np.random.default_rng([seed, 3])
-    if w.turbulence_std_mps > 0:
+    polar = w.noise == "polar"
+    if w.turbulence_std_mps > 0 or (polar and w.angle_noise_rad > 0):
         wind_noise = rng.standard_normal((n_total, 2, ny, nx))
-        wind_noise *= w.turbulence_std_mps
+        if polar:  # [:, 0] turns the vector (rad), [:, 1] changes its speed (m/s)
+            wind_noise[:, 0] *= w.angle_noise_rad
+            wind_noise[:, 1] *= w.turbulence_std_mps
+        else:
+            wind_noise *= w.turbulence_std_mps
     else:
         wind_noise = np.zeros((0, 2, ny, nx))
     arrays = _generate(
         derive_seed(seed, 2), wind_noise, n_warm, config.n_steps + 1, config.dt_s,
         config.arena.width_m, config.arena.height_m, w.grid_spacing_m, ny, nx, n_sub,
-        w.diffusivity_m2ps, w.speed_mps, boundary, sources, q_ng, rate,
+        w.diffusivity_m2ps, w.speed_mps, boundary, polar, sources, q_ng, rate,
         f.initial_radius_m, f.growth_rate_m2ps, f.random_motion_frac, f.direction_noise_rad,
         f.max_filaments, f.concentration_cutoff_ngm3,
     )
@@ -172,9 +184,21 @@ def cached_instance(config: EnvironmentConfig, seed: int) -> EnvironmentInstance
 
 
 @njit(cache=True)
+def polar_noise(u: np.ndarray, v: np.ndarray, turn: np.ndarray, dspeed: np.ndarray) -> None:
+    """Turn each vertex's wind by `turn` rad and add `dspeed` m/s to its speed."""
+    for i in range(u.shape[0]):
+        for j in range(u.shape[1]):
+            speed = math.sqrt(u[i, j] ** 2 + v[i, j] ** 2) + dspeed[i, j]
+            angle = math.atan2(v[i, j], u[i, j]) + turn[i, j]
+            u[i, j] = speed * math.cos(angle)
+            v[i, j] = speed * math.sin(angle)
+
+
+@njit(cache=True)
 def _generate(seed: int, wind_noise: np.ndarray, n_warm: int, n_frames: int, dt: float,
               width: float, height: float, spacing: float, ny: int, nx: int, n_sub: int,
-              diffusivity: float, wind_speed: float, boundary: int, src_xy: np.ndarray,
+              diffusivity: float, wind_speed: float, boundary: int, polar: bool,
+              src_xy: np.ndarray,
               src_q: np.ndarray, src_rate: np.ndarray, r0: float, gamma: float, frac: float,
               dir_noise: float, max_fil: int, cutoff: float) -> tuple[np.ndarray, ...]:
     """Warm up, then record n_frames frames; returns the tape's arrays in field order."""
@@ -233,7 +257,9 @@ def _generate(seed: int, wind_noise: np.ndarray, n_warm: int, n_frames: int, dt:
             wind_substep(u, v, tu, tv, spacing, diffusivity, h, wind_speed, 0.0, boundary)
             u, tu = tu, u
             v, tv = tv, v
-        if wind_noise.shape[0] > 0:  # zero-mean Gaussian noise of std Wv on every vertex
+        if wind_noise.shape[0] > 0 and polar:  # turn every vertex's wind, change its speed
+            polar_noise(u, v, wind_noise[step, 0], wind_noise[step, 1])
+        elif wind_noise.shape[0] > 0:  # zero-mean Gaussian noise of std Wv on every vertex
             u += wind_noise[step, 0]
             v += wind_noise[step, 1]
         for s in range(src_xy.shape[0]):

@@ -3,8 +3,11 @@
 The robot is a disc (radius 0.08 m) driven differentially at up to 0.5 m/s,
 without friction, acceleration or actuator noise. A differential drive with
 0.5 m/s wheels 0.16 m apart turns at 6.25 rad/s, i.e. π rad within one 0.5 s
-step, so the robot is taken to face its direction of motion at once; this is
-what makes "0.5 m at 0.5 m/s" last exactly 2 steps, as the thesis states.
+step, so by default (`robot.turn_rate_radps: null`) the robot faces its
+direction of motion at once, and 0.5 m at 0.5 m/s lasts exactly 2 steps.
+With a turn rate ω, a robot whose heading is off its direction of motion by
+more than ω·Δt spends the step rotating in place by ω·Δt (the author's public
+simulator turns at 0.3 rad/s before it moves: docs/fidelity.md, "Kinematics").
 
 The direction comes from a potential field: unit attraction to the goal plus
 Khatib repulsion η(1/d − 1/d0)/d² from every laser beam (fan of
@@ -23,7 +26,7 @@ from numba import njit
 from common.sim._geometry import clearance, raycast
 from common.sim._tape import World
 
-__all__ = ["REPULSION_M2", "drive_step", "motion_budget"]
+__all__ = ["REPULSION_M2", "drive_step", "motion_budget", "turn_steps"]
 
 REPULSION_M2 = 0.02  # η of the repulsive potential, m² per beam
 
@@ -32,6 +35,16 @@ REPULSION_M2 = 0.02  # η of the repulsive potential, m² per beam
 def motion_budget(distance_m: float, world: World, dt_s: float) -> int:
     """Steps a motion of `distance_m` may last: enough at full speed, plus 2 for detours."""
     return int(math.ceil(abs(distance_m) / (world.max_speed_mps * dt_s) - 1e-9)) + 2
+
+
+@njit(cache=True, inline="always")
+def turn_steps(world: World, hx: float, hy: float, dx: float, dy: float, dt_s: float) -> int:
+    """Steps spent turning from heading (hx, hy) to the unit (dx, dy): 0 when turns are
+    instant."""
+    if world.turn_rate_radps <= 0.0:
+        return 0
+    angle = abs(math.atan2(hx * dy - hy * dx, hx * dx + hy * dy))
+    return int(math.ceil(angle / (world.turn_rate_radps * dt_s) - 1e-9))
 
 
 @njit(cache=True, inline="always")
@@ -58,24 +71,33 @@ def _direction(world: World, x: float, y: float, ux: float, uy: float) -> tuple[
 
 
 @njit(cache=True, inline="always")
-def drive_step(world: World, x: float, y: float, gx: float, gy: float,
+def drive_step(world: World, x: float, y: float, hx: float, hy: float, gx: float, gy: float,
                dt_s: float) -> tuple[float, float, float, float, bool]:
-    """One step towards (gx, gy).
+    """One step towards (gx, gy) of a robot heading along the unit (hx, hy).
 
-    Returns the new x, y, the unit heading (hx, hy) of the step and whether the
-    robot arrived at the goal.
+    Returns the new x, y, the unit heading the robot ends the step with (the
+    direction it moved in; its old heading when it did not move, or turned in
+    place) and whether it arrived at the goal.
     """
     dx = gx - x
     dy = gy - y
     dist = math.sqrt(dx * dx + dy * dy)
     if dist < 1e-9:
-        return x, y, 1.0, 0.0, True
+        return x, y, hx, hy, True
     reach = world.max_speed_mps * dt_s
     final = dist <= reach + 1e-9  # the goal is within this step (rounding included)
     step = dist if final else reach
     ux = dx / dist
     uy = dy / dist
     ex, ey = _direction(world, x, y, ux, uy)
+    if world.turn_rate_radps > 0.0:  # turn in place first when the heading is far off
+        off = math.atan2(hx * ey - hy * ex, hx * ex + hy * ey)
+        most = world.turn_rate_radps * dt_s
+        if abs(off) > most + 1e-9:
+            a = most if off > 0.0 else -most
+            ca = math.cos(a)
+            sa = math.sin(a)
+            return x, y, ca * hx - sa * hy, sa * hx + ca * hy, False
     r = world.robot_radius_m
     straight = ex == ux and ey == uy
     if final and straight:
@@ -93,4 +115,6 @@ def drive_step(world: World, x: float, y: float, gx: float, gy: float,
             lo = mid
         else:
             hi = mid
+    if lo == 0.0:  # blocked: the robot keeps its heading
+        return x, y, hx, hy, False
     return x + lo * ex, y + lo * ey, ex, ey, False

@@ -15,8 +15,8 @@ import numpy as np
 from numba import njit
 
 from common.sim._jit import hot_kernel
-from common.sim._motion import drive_step, motion_budget
-from common.sim._sensing import anemometer, concentration_at, sensor_output, sensor_update
+from common.sim._motion import drive_step, motion_budget, turn_steps
+from common.sim._sensing import anemometer, sense
 from common.sim._tape import PlumeTape, World
 
 __all__ = ["near_source", "surge_cast_episode"]
@@ -80,10 +80,7 @@ def _run(tape: PlumeTape, world: World, fs: np.ndarray, ist: np.ndarray,
                 continue
             x = fs[r, _X]
             y = fs[r, _Y]
-            fs[r, _GAS] = sensor_update(fs[r, _GAS], concentration_at(tape, step, x, y),
-                                        world.filter_alpha)
-            sensing = sensor_output(fs[r, _GAS], world.detection_ngm3,
-                                    world.saturation_ngm3) > 0.0
+            fs[r, _GAS], sensing = sense(tape, world, step, x, y, fs[r, _GAS])
             if record:
                 traj[step, r, 0] = x
                 traj[step, r, 1] = y
@@ -110,11 +107,12 @@ def _run(tape: PlumeTape, world: World, fs: np.ndarray, ist: np.ndarray,
                         ist[r, _LEG_DONE] = 0
                 fs[r, _GX] = x + _LEG_M * dx
                 fs[r, _GY] = y + _LEG_M * dy
-                ist[r, _LEFT] = motion_budget(_LEG_M, world, dt)
-            nx, ny, ex, ey, arrived = drive_step(world, x, y, fs[r, _GX], fs[r, _GY], dt)
-            if nx != x or ny != y:
-                fs[r, _HX] = ex
-                fs[r, _HY] = ey
+                ist[r, _LEFT] = (motion_budget(_LEG_M, world, dt)
+                                 + turn_steps(world, fs[r, _HX], fs[r, _HY], dx, dy, dt))
+            nx, ny, hx, hy, arrived = drive_step(world, x, y, fs[r, _HX], fs[r, _HY],
+                                                 fs[r, _GX], fs[r, _GY], dt)
+            fs[r, _HX] = hx
+            fs[r, _HY] = hy
             fs[r, _X] = nx
             fs[r, _Y] = ny
             ist[r, _LEFT] = 0 if arrived else ist[r, _LEFT] - 1

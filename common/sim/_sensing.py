@@ -3,7 +3,8 @@
 Instantaneous concentration C_t = Σ_f Q_f/(√(8π³)R_f³)·exp(−d_f²/2R_f²) over the
 frame's live filaments (ng/m³); a filament is skipped where its term is below
 the config's cutoff (``fil_reach2``), which bounds the error by
-n_filaments × cutoff. The sensor low-pass filters it,
+n_filaments × cutoff. The sensor low-pass filters it (clipped at the saturation
+threshold first when the environment's `sensor.filter_input` is "saturated"),
 c_t = α C_t + (1 − α) c_{t−1}, and outputs 0 below the detection threshold
 and the saturation threshold above it.
 """
@@ -14,10 +15,10 @@ import math
 
 from numba import njit
 
-from common.sim._tape import PlumeTape
+from common.sim._tape import PlumeTape, World
 from common.sim._wind import interpolate_wind
 
-__all__ = ["anemometer", "concentration_at", "sensor_output", "sensor_update"]
+__all__ = ["anemometer", "concentration_at", "sense", "sensor_output", "sensor_update"]
 
 
 @njit(cache=True, inline="always")
@@ -44,6 +45,18 @@ def concentration_at(tape: PlumeTape, frame: int, x: float, y: float) -> float:
 def sensor_update(state: float, instantaneous: float, alpha: float) -> float:
     """Low-pass filter of the sensor surface concentration: αC_t + (1 − α)c_{t−1}."""
     return alpha * instantaneous + (1.0 - alpha) * state
+
+
+@njit(cache=True, inline="always")
+def sense(tape: PlumeTape, world: World, frame: int, x: float, y: float,
+          state: float) -> tuple[float, bool]:
+    """One reading of the gas sensor at (x, y): the filter's new state, and whether the
+    robot senses odour (its output is above 0)."""
+    c = concentration_at(tape, frame, x, y)
+    if world.filter_saturated:
+        c = min(c, world.saturation_ngm3)
+    state = sensor_update(state, c, world.filter_alpha)
+    return state, sensor_output(state, world.detection_ngm3, world.saturation_ngm3) > 0.0
 
 
 @njit(cache=True, inline="always")

@@ -12,7 +12,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["PlumeTape", "World", "tape_nbytes"]
+__all__ = ["NEVER_S", "PlumeTape", "World", "tape_nbytes"]
+
+NEVER_S = -1e30  # the last detection of a robot that never sensed odour
 
 
 class PlumeTape(NamedTuple):
@@ -41,6 +43,7 @@ class World(NamedTuple):
     circles: np.ndarray  # float64 [m, 3]: x, y, radius
     robot_radius_m: float
     max_speed_mps: float
+    turn_rate_radps: float  # 0: the robot faces its direction of motion at once
     influence_m: float  # obstacle distance (from the robot's surface) that repels
     laser_beams: int
     laser_range_m: float
@@ -48,9 +51,13 @@ class World(NamedTuple):
     beam_cos: np.ndarray  # float64 [beams]: cos of each beam's angle from the heading
     beam_sin: np.ndarray  # float64 [beams]
     filter_alpha: float
+    filter_saturated: bool  # the filter sees the concentration clipped at saturation
     detection_ngm3: float
     saturation_ngm3: float
+    last_detection_s: float  # at t = 0; −1e30 when "never"
     success_radius_m: float
+    spiral_cos: float  # the turn between a spiral's segments
+    spiral_sin: float
 
 
 def tape_nbytes(tape: PlumeTape) -> int:

@@ -8,7 +8,10 @@ sources:
   - region: {x_min: 8.0, x_max: 14.0, y_min: 19.2, y_max: 21.2}
     emission_mgps: 2.47
     filament_rate_hz: 1.6
-sensor: {filter_alpha: 0.5, detection_threshold_ngm3: 10.0, saturation_threshold_ngm3: 500.0}
+# The thesis's world as read in docs/fidelity.md: concentrations x 1.4e-5 (the scale at which
+# the stable plume reaches the downwind wall in a minority of instances), no sensor filter.
+sensor: {concentration_scale: 1.4e-5, filter_alpha: 1.0, detection_threshold_ngm3: 10.0,
+         saturation_threshold_ngm3: 500.0}
 robot: {radius_m: 0.08, max_speed_mps: 0.5}
 dt_s: 0.5
 time_limit_s: 600.0

@@ -11,7 +11,10 @@ sources:
   - region: {x_min: 0.85, x_max: 0.85, y_min: 1.5, y_max: 1.5}
     emission_mgps: 0.15351
     filament_rate_hz: 1.0
-sensor: {filter_alpha: 0.5, detection_threshold_ngm3: 10.0, saturation_threshold_ngm3: 500.0}
+# The thesis's world as read in docs/fidelity.md: concentrations x 1.4e-5 (the scale at which
+# the stable plume reaches the downwind wall in a minority of instances), no sensor filter.
+sensor: {concentration_scale: 1.4e-5, filter_alpha: 1.0, detection_threshold_ngm3: 10.0,
+         saturation_threshold_ngm3: 500.0}
 robot: {radius_m: 0.08, max_speed_mps: 0.5}
 dt_s: 0.5
 time_limit_s: 300.0

@@ -26,7 +26,8 @@ def _history(store: Any, run_id: str) -> list[dict[str, Any]]:
     """Each committed generation's statistics, as `evolve --json` has always printed them."""
     keys = ("generation", "best_fitness", "mean_fitness", "median_fitness", "mean_size",
             "best_size", "evaluations", "seconds")
-    return [{**{k: getattr(g, k) for k in keys}, "diversity": g.extra.get("diversity")}
+    return [{**{k: getattr(g, k) for k in keys}, "diversity": g.extra.get("diversity"),
+             "cache_hits": g.extra.get("cache_hits", 0)}
             for g in store.list_generations(run_id)]
 
 
@@ -97,4 +98,6 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
             "best_size": method.size(best), "genome_sha256": sha,
             "population_sha256": population, "generations": exp.generations,
             "seconds": round(evolve_s, 2), "history": history,
+            "cache_hit_rate": round(sum(h["cache_hits"] for h in history)
+                                    / max(1, sum(h["evaluations"] for h in history)), 4),
         }))

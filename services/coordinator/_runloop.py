@@ -24,7 +24,7 @@ import numpy as np
 
 from common.config import ExperimentConfig
 from common.controllers import run_episode, validate
-from common.evolution import Method, generation_stats, method_of
+from common.evolution import CachePlan, EvaluationCache, Method, generation_stats, method_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
 from services.store import (
@@ -118,6 +118,7 @@ class _Batch:
     jobs: list[Job]
     collector: _Collector
     t0: float  # unix seconds before the ask
+    plan: CachePlan[ItemResult]  # which individuals the jobs evaluate, and the cache's rest
 
     @property
     def job_ids(self) -> set[str]:
@@ -181,6 +182,7 @@ class RunLoop(threading.Thread):
     def _run(self) -> None:
         # built by the run's thread: an engine the experiment cannot make fails the run
         engine = self._method = method_of(self.exp)
+        self._cache: EvaluationCache[ItemResult] = EvaluationCache(engine.cache_key)
         assert engine.scenario is not None  # the replay's scenario reads the YAML: once, here
         record = self.store.get_run(self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
@@ -237,12 +239,14 @@ class RunLoop(threading.Thread):
         return batch
 
     def _jobs(self, payloads: list[dict[str, Any]], generation: int, t0: float) -> _Batch:
-        collector = _Collector(len(payloads))
-        sizes = self.sizing(len(payloads))
+        plan = self._cache.plan(payloads)  # what the evaluation cache does not answer
+        collector = _Collector(len(plan.evaluate))
+        sizes = self.sizing(len(plan.evaluate))
         # interleaved, not contiguous: the ask order groups offspring, random and
         # elitist immigrants, whose costs differ; each job takes a run of this order
         n_jobs = len(sizes)
-        order = [i for start in range(n_jobs) for i in range(start, len(payloads), n_jobs)]
+        order = [plan.evaluate[i] for start in range(n_jobs)
+                 for i in range(start, len(plan.evaluate), n_jobs)]
         jobs, at = [], 0
         for k, size in enumerate(sizes):
             items = [JobItem(index=i, payload=payloads[i]) for i in order[at:at + size]]
@@ -252,7 +256,7 @@ class RunLoop(threading.Thread):
                                  generation=generation, experiment=self._exp_json, items=items)
             jobs.append(Job(message, collector.add, self.lease_s, self._method.fitness_range(),
                             collector.fail))
-        return _Batch(generation, payloads, jobs, collector, t0)
+        return _Batch(generation, payloads, jobs, collector, t0, plan)
 
     def _collect(self, batch: _Batch) -> dict[int, ItemResult] | None:
         """Wait for every index of the batch (None: stopped before it was complete)."""
@@ -260,14 +264,15 @@ class RunLoop(threading.Thread):
             complete = batch.collector.wait(self.stop_event)
         finally:
             self.dispatcher.cancel(batch.job_ids)
-        return batch.collector.results if complete else None
+        return batch.plan.complete(batch.collector.results) if complete else None
 
     def _commit(self, engine: Method, state: Any, batch: _Batch,
                 results: dict[int, ItemResult], seconds: float, queued: _Batch | None) -> None:
         """Commit a finished generation (commit thread), with its job rows and the next
         generation's."""
         generation, payloads = batch.generation, batch.payloads
-        stats = generation_stats(engine, state, generation, len(payloads), seconds)
+        stats = generation_stats(engine, state, generation, len(payloads), seconds,
+                                 batch.plan.hits)
         individuals = [IndividualRecord(self.run_id, generation, i, payloads[i],
                                         results[i].fitness, list(results[i].metrics))
                        for i in range(len(payloads))]
@@ -276,7 +281,8 @@ class RunLoop(threading.Thread):
         record = GenerationRecord(self.run_id, generation, stats.best_fitness,
                                   stats.mean_fitness, stats.median_fitness, stats.mean_size,
                                   stats.best_size, stats.evaluations, seconds, time.time(),
-                                  {"diversity": stats.diversity})
+                                  {"diversity": stats.diversity,
+                                   "cache_hits": stats.cache_hits})
         jobs = batch.records("done") + (queued.records("queued") if queued is not None else [])
         self.store.commit_generation(record, individuals, engine.dumps(state), trajectories,
                                      jobs)
@@ -316,7 +322,8 @@ def _trajectory_record(run_id: str, generation: int, kind: str, index: int, traj
 
 def best_trajectory(method: Method, run_id: str, generation: int,
                     payload: dict[str, Any]) -> TrajectoryRecord:
-    """The generation's best individual replayed on its first evaluation, recorded."""
+    """The generation's best individual replayed on its first evaluation, recorded (with
+    per-trial start poses, exactly its evaluation 0; per evaluation, individual 0's)."""
     from common.sim import cached_instance, episode_start
 
     exp, scenario = method.exp, method.scenario
@@ -324,7 +331,8 @@ def best_trajectory(method: Method, run_id: str, generation: int,
     instance_seed = exp.seed % scenario.instance_pool
     instance = cached_instance(env, instance_seed)
     poses, seed = episode_start(env, scenario.start, 0, scenario.robots,
-                                (exp.seed, generation, 0, 0), instance.world)
+                                scenario.evaluation_seed(exp.seed, generation, 0, 0),
+                                instance.world)
     res = run_episode(method.controller(payload), instance, poses, seed, record=True)
     assert res.trajectory is not None
     return _trajectory_record(run_id, generation, "best", 0, res.trajectory, {

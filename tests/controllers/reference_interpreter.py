@@ -52,7 +52,9 @@ class ReferenceEpisode:
         self.inst, self.tape, self.world = instance, instance.tape, instance.world
         self.dt = instance.config.dt_s
         self.seed, self.stop_on_first = seed, stop_on_first
-        self.robots = [Robot(p[0], p[1], math.cos(p[2]), math.sin(p[2])) for p in poses]
+        start = instance.config.sensor.last_detection_s
+        self.robots = [Robot(p[0], p[1], math.cos(p[2]), math.sin(p[2]),
+                             last_odour=-1e30 if start is None else start) for p in poses]
         self.ends = self._ends()
 
     # -- tree helpers -----------------------------------------------------------------
@@ -121,8 +123,14 @@ class ReferenceEpisode:
     # -- motions ----------------------------------------------------------------------
     def _goal(self, r: int, dx: float, dy: float, length: float) -> tuple[float, float, int]:
         rb = self.robots[r]
-        return (rb.x + length * dx, rb.y + length * dy,
-                max(1, motion_budget(length, self.world, self.dt)))
+        left = max(1, motion_budget(length, self.world, self.dt))
+        rate = self.inst.config.robot.turn_rate_radps
+        if rate is not None and length != 0.0:  # and the steps of turning towards the goal
+            sign = 1.0 if length > 0.0 else -1.0
+            angle = abs(math.atan2(rb.hx * sign * dy - rb.hy * sign * dx,
+                                   rb.hx * sign * dx + rb.hy * sign * dy))
+            left += math.ceil(angle / (rate * self.dt) - 1e-9)
+        return rb.x + length * dx, rb.y + length * dy, left
 
     def _upwind(self, r: int, step: int) -> tuple[float, float]:
         rb = self.robots[r]
@@ -180,7 +188,8 @@ class ReferenceEpisode:
                 yield None
                 return
             if seg > 0:
-                c, s = 0.5, math.sqrt(3.0) / 2.0
+                c = math.cos(math.radians(self.inst.config.robot.spiral_turn_deg))
+                s = math.sin(math.radians(self.inst.config.robot.spiral_turn_deg))
                 dx, dy = c * dx - s * dy, s * dx + c * dy
             yield self._goal(r, dx, dy, 0.5 + (seg % 6) * self._p(i, "dis_inc"))
 
@@ -215,6 +224,8 @@ class ReferenceEpisode:
                 if rb.success >= 0:
                     continue
                 c = concentration_at(self.tape, step, rb.x, rb.y)
+                if self.world.filter_saturated:
+                    c = min(c, self.world.saturation_ngm3)
                 rb.gas = sensor_update(rb.gas, c, self.world.filter_alpha)
                 rb.sensing = sensor_output(rb.gas, self.world.detection_ngm3,
                                            self.world.saturation_ngm3) > 0.0
@@ -235,9 +246,8 @@ class ReferenceEpisode:
                     active[r] = self._next_goal(r, step)
                     self.kind[r] = self.last_kind
                 gx, gy, left = active[r]
-                nx, ny, ex, ey, arrived = drive_step(self.world, rb.x, rb.y, gx, gy, self.dt)
-                if nx != rb.x or ny != rb.y:
-                    rb.hx, rb.hy = ex, ey
+                nx, ny, rb.hx, rb.hy, arrived = drive_step(self.world, rb.x, rb.y, rb.hx, rb.hy,
+                                                           gx, gy, self.dt)
                 rb.x, rb.y = nx, ny
                 left -= 1
                 if arrived or left <= 0:

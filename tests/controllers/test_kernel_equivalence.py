@@ -28,16 +28,23 @@ def _trees(team: bool, n: int, seed: int):  # type: ignore[no-untyped-def]
     return pset, out
 
 
-@pytest.mark.parametrize(("env", "team", "robots", "start"), [
-    ("stable", False, 1, "corner"),
-    ("meandering", False, 1, "border"),
-    ("intermittent", False, 1, "scattered"),
-    ("meandering", True, 4, "scattered"),
-    ("stable", True, 3, "border"),
+# the world-model readings of docs/fidelity.md that change the interpreter's physics
+GSLSIM_READINGS = {"sensor.filter_input": "saturated", "sensor.last_detection_s": -51.0,
+                   "robot.spiral_turn_deg": 90.0, "robot.turn_rate_radps": 0.3}
+
+
+@pytest.mark.parametrize(("env", "team", "robots", "start", "readings"), [
+    ("stable", False, 1, "corner", {}),
+    ("meandering", False, 1, "border", {}),
+    ("intermittent", False, 1, "scattered", {}),
+    ("meandering", True, 4, "scattered", {}),
+    ("stable", True, 3, "border", {}),
+    ("stable", False, 1, "corner", GSLSIM_READINGS),
+    ("meandering", True, 3, "border", GSLSIM_READINGS),
 ])
 def test_kernel_equals_reference_on_random_trees(env: str, team: bool, robots: int,
-                                                 start: str) -> None:
-    config = load_environment(env)
+                                                 start: str, readings: dict) -> None:
+    config = environment(env, **readings) if readings else load_environment(env)
     instance = cached_instance(config, 2)
     pset, trees = _trees(team, 12, seed=robots * 100 + len(env))
     rng = np.random.default_rng(5)

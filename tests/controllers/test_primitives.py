@@ -82,8 +82,12 @@ def test_move_random_follows_the_heading_within_45_degrees() -> None:
     assert _angle_to(moves[:1], 1.0)[0] <= math.pi / 4 + 1e-5
 
 
-def test_spiral_segment_lengths_and_60_degree_turns() -> None:
-    inst = scripted_instance()
+@pytest.mark.parametrize(("turn_deg", "angles"), [
+    (90.0, [0, 90, 180, -90, 0, 90]),  # the default: a rectilinear spiral
+    (60.0, [0, 60, 120, 180, -120, -60]),  # robot.spiral_turn_deg: 60, hexagonal loops
+])
+def test_spiral_segment_lengths_and_turns(turn_deg: float, angles: list[float]) -> None:
+    inst = scripted_instance(**{"robot.spiral_turn_deg": turn_deg})
     res = run_tree([Node("spiral", {"dis_inc": 0.25, "iters": 1, "term": "C", "t": 5.0})], inst,
                    [(20.0, 20.0, 0.0)])
     lengths = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75]
@@ -92,11 +96,12 @@ def test_spiral_segment_lengths_and_60_degree_turns() -> None:
     at = np.cumsum([0, *steps])
     seg = np.diff(xy[at], axis=0)
     np.testing.assert_allclose(np.hypot(seg[:, 0], seg[:, 1]), lengths, atol=1e-5)
-    angles = np.degrees(np.arctan2(seg[:, 1], seg[:, 0]))
-    np.testing.assert_allclose(angles, [0, 60, 120, 180, -120, -60], atol=1e-3)
+    got = np.degrees(np.arctan2(seg[:, 1], seg[:, 0]))
+    np.testing.assert_allclose(got, angles, atol=1e-3)
     # then the tree restarts: the next spiral begins at 0.5 m along the last heading
     nxt = xy[at[-1] + 2] - xy[at[-1]]
-    np.testing.assert_allclose(nxt, [0.25, -0.25 * math.sqrt(3)], atol=1e-5)
+    last = math.radians(angles[-1])
+    np.testing.assert_allclose(nxt, [0.5 * math.cos(last), 0.5 * math.sin(last)], atol=1e-5)
 
 
 def test_spiral_pl_terminates_at_the_first_boundary_after_t_seconds_without_odour() -> None:
@@ -104,8 +109,9 @@ def test_spiral_pl_terminates_at_the_first_boundary_after_t_seconds_without_odou
     inst = scripted_instance(set(range(4)))
     res = run_tree([Node("Progn", {}),
                     Node("spiral", {"dis_inc": 0.0, "iters": 3, "term": "PL", "t": 5.0}),
-                    Node("moveUpwind", {"d": 5.0})], inst, [(20.0, 20.0, 0.0)])
+                    Node("moveUpwind", {"d": 5.0})], inst, [(20.0, 20.0, math.pi / 2)])
     # segments of 2 steps start at steps 0, 2, ..., 12; at step 14 (7 s) PL holds
+    # (starting north, no segment of steps 10-13 runs upwind like the surge)
     assert _first_surge(res.trajectory) == 14
     sense = res.trajectory[:, 0, 2]
     assert sense[:4].all() and not sense[4:].any()
@@ -201,13 +207,29 @@ def test_f3_terms_react_to_upwind_crosswind_and_downwind_motion() -> None:
     assert up_lost["tp_over_t"] == pytest.approx(1.0)
 
 
+def test_d_is_the_farthest_distance_from_the_source_or_the_diagonal() -> None:
+    """fitness_distance: the thesis's "maximum possible distance to the chemical source"
+    (4.2.1.1) by default; the arena's diagonal on request. Same episode, d/D grows by
+    diagonal / farthest = 56.57 / 32.02."""
+    far = scripted_instance(set(), source=(15.0, 20.0))
+    diag = scripted_instance(set(), source=(15.0, 20.0), fitness_distance="diagonal")
+    tree = [Node("moveUpwind", {"d": 0.0})]
+    a = fitness_terms(run_tree(tree, far, [(20.0, 20.0, 0.0)]), far.config, "all")
+    assert far.config.fitness_distance == "farthest_from_source"
+    b = fitness_terms(run_tree(tree, diag, [(20.0, 20.0, 0.0)]), diag.config, "all")
+    assert a["d_over_D"] == pytest.approx(5.0 / math.hypot(25.0, 20.0))
+    assert b["d_over_D"] == pytest.approx(5.0 / math.hypot(40.0, 40.0))
+
+
 def test_f1_f2_f3_on_a_found_source() -> None:
     config = load_environment("stable")
     inst = scripted_instance(set(range(1201)), source=(15.0, 20.0))
     res = run_tree([Node("moveUpwind", {"d": 0.5})], inst, [(20.0, 20.0, 0.0)])
     # closer than 0.5 m (strictly) after 4.75 m upwind: 19 steps = 9.5 s
     assert res.success_step[0] == 19
-    d = float(res.final_distance_m[0]) / config.max_distance_m
+    # D: the farthest point of the arena from the source at (15, 20) is the corner (40, 0)
+    assert res.max_distance_m == pytest.approx(math.hypot(25.0, 20.0))
+    d = float(res.final_distance_m[0]) / math.hypot(25.0, 20.0)
     assert episode_fitness(res, "F1", config) == pytest.approx(d + 9.5 / 600)
     assert episode_fitness(res, "F2", config) == pytest.approx(d + 9.5 / 600)  # t_p = 0
     k = fitness_terms(res, config, "all")

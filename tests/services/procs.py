@@ -98,6 +98,13 @@ def individuals_per_generation(db: Path) -> dict[int, tuple[int, int]]:
     return {int(g): (int(n), int(d)) for g, n, d in rows}
 
 
+def cache_hits_per_generation(db: Path) -> dict[int, int]:
+    """generation → the individuals the evaluation cache answered (no job evaluated them)."""
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+        rows = con.execute("SELECT generation, extra FROM generations").fetchall()
+    return {int(g): int(json.loads(extra).get("cache_hits", 0)) for g, extra in rows}
+
+
 def max_job_attempt(db: Path) -> int:
     """The highest attempt number any job reached (≥ 2: something was re-queued)."""
     with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:

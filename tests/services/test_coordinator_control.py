@@ -86,9 +86,12 @@ def test_generation_events_follow_their_commits(tmp_path: Path, live: Coordinato
     assert all(d == stored for d, _, stored in seen)
     jobs = live.store.list_jobs(run_id)
     assert {j.state for j in jobs} == {"done"}
-    for g in range(4):
+    generations = live.store.list_generations(run_id)
+    for g in range(4):  # each individual in one job, but for those the cache answered
         indices = sorted(i for j in jobs if j.generation == g for i in j.indices)
-        assert indices == list(range(len(live.store.list_individuals(run_id, g))))
+        individuals = len(live.store.list_individuals(run_id, g))
+        assert len(set(indices)) == len(indices) and set(indices) <= set(range(individuals))
+        assert len(indices) + generations[g].extra["cache_hits"] == individuals
 
 
 def test_results_ride_on_the_workers_polls(tmp_path: Path, live: Coordinator) -> None:

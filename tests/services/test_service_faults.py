@@ -15,6 +15,7 @@ import pytest
 
 from services.store import open_store
 from tests.services.procs import (
+    cache_hits_per_generation,
     children,
     committed_generations,
     free_port,
@@ -50,16 +51,19 @@ def _check(tmp: Path, db: Path, out: Path, reference: dict) -> None:
 
 
 def _check_job_rows(db: Path, run_id: str) -> None:
-    """A finished run's job rows: all done, each individual of each generation in one."""
+    """A finished run's job rows: all done; each individual of each generation in one,
+    but for those the evaluation cache answered."""
     store = open_store(db)
     try:
         jobs = store.list_jobs(run_id)
     finally:
         store.close()
     assert {j.state for j in jobs} == {"done"}
+    hits = cache_hits_per_generation(db)
     for generation, (rows, _) in individuals_per_generation(db).items():
         indices = sorted(i for j in jobs if j.generation == generation for i in j.indices)
-        assert indices == list(range(rows)), generation
+        assert len(set(indices)) == len(indices) and set(indices) <= set(range(rows))
+        assert len(indices) + hits[generation] == rows, generation
 
 
 def test_worker_killed_mid_generation(tmp_path: Path) -> None:

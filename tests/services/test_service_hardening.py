@@ -23,6 +23,7 @@ from tests.services.attacker import Attacker
 from tests.services.procs import (
     Up,
     alive,
+    cache_hits_per_generation,
     children,
     is_worker,
     local_reference,
@@ -173,7 +174,8 @@ def _rows(db: Path, sql: str) -> list[tuple[Any, ...]]:
 def test_a_frozen_worker_comes_back_with_its_statistics(tmp_path: Path,
                                                         reference: list[float]) -> None:
     """SIGSTOP then SIGCONT of a worker: the same row, joined_at and counts kept; every
-    evaluation of every stored individual counted once; left_at written at shutdown."""
+    evaluation of every stored individual counted once (but for those the evaluation cache
+    answered); left_at written at shutdown."""
     stack = Up(tmp_path, "--workers", "0")
     worker = spawn("worker", "--connect", stack.endpoint, "--processes", "1",
                    log=tmp_path / "worker")
@@ -196,8 +198,9 @@ def test_a_frozen_worker_comes_back_with_its_statistics(tmp_path: Path,
     assert after["joined_at"] == before["joined_at"]
     ((individuals,),) = _rows(stack.db, "SELECT COUNT(*) FROM individuals")
     assert _rows(stack.db, "SELECT COUNT(*) FROM generations") == [(6,)]
+    hits = sum(cache_hits_per_generation(stack.db).values())
     rows = _rows(stack.db, "SELECT worker_id, left_at, evaluations FROM workers")
-    assert [(w, e) for w, _, e in rows] == [(before["worker_id"], individuals)]
+    assert [(w, e) for w, _, e in rows] == [(before["worker_id"], individuals - hits)]
     assert all(left is not None for _, left, _ in rows)  # written when `up` stopped
 
 

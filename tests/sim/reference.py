@@ -86,3 +86,11 @@ def concentration(fx: np.ndarray, fy: np.ndarray, fr: np.ndarray, q: np.ndarray,
     """Σ Q/(√(8π³)R³)·exp(−d²/2R²) over all filaments, no cut-off (ng/m³)."""
     d2 = (fx - x) ** 2 + (fy - y) ** 2
     return float(np.sum(q / (math.sqrt(8 * math.pi**3) * fr**3) * np.exp(-d2 / (2 * fr**2))))
+
+
+def polar_noise(u: np.ndarray, v: np.ndarray, turn: np.ndarray,
+                dspeed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The wind turned by `turn` rad and its speed changed by `dspeed` m/s, per vertex."""
+    speed = np.hypot(u, v) + dspeed
+    angle = np.arctan2(v, u) + turn
+    return speed * np.cos(angle), speed * np.sin(angle)

@@ -46,7 +46,8 @@ def test_filament_radius_follows_r2_r0_gamma_t() -> None:
 
 
 def test_lone_filament_peak_is_q_over_sqrt8pi3_r3() -> None:
-    """One filament (the first of a 0.001 Hz source) peaks at Q/(√(8π³)R³), Q in ng."""
+    """One filament (the first of a 0.001 Hz source) peaks at s·Q/(√(8π³)R³), Q in ng and
+    s the concentration scale."""
     config = environment("stable", **CALM, **{"sources.0.filament_rate_hz": 0.001,
                                             "warmup_s": 0.0})
     inst = generate_instance(config, 1)
@@ -54,7 +55,7 @@ def test_lone_filament_peak_is_q_over_sqrt8pi3_r3() -> None:
     frame = 20
     k = tape.offsets[frame]
     assert tape.offsets[frame + 1] - k == 1
-    q_ng = 2.47 * 1e6 / 0.001
+    q_ng = 2.47 * 1e6 / 0.001 * config.sensor.concentration_scale
     r = math.sqrt(0.0316**2 + 0.02 * (frame - 1) * 0.5)  # emitted at the end of step 0
     peak = q_ng / (math.sqrt(8 * math.pi**3) * r**3)
     assert pytest.approx(math.sqrt(8 * math.pi**3)) == PUFF_NORM
@@ -119,7 +120,8 @@ def test_one_substep_would_be_unstable_for_the_stable_environment() -> None:
 
 
 def test_stable_plume_lies_downwind_and_thins_crosswind() -> None:
-    config = environment("stable")
+    # read in SI units (scale 1), whose plume is wide enough for a 12 m crosswind profile
+    config = environment("stable", **{"sensor.concentration_scale": 1.0})
     inst = generate_instance(config, 1)
     maps = plume_maps(inst.tape, inst.world, cell_m=0.5)
     freq = maps.detection_frequency

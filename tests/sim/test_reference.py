@@ -15,6 +15,7 @@ from common.sim import (
     concentration_at,
     generate_instance,
     interpolate_wind,
+    polar_noise,
     wind_substep,
 )
 from tests.conftest import environment
@@ -61,6 +62,31 @@ def test_filament_step_equals_reference() -> None:
     advance_filaments(x, y, r2, n, u, v, 10.0, 0.5, 0.02, 0.05, 0.075, noise)
     for got, want in zip((x, y, r2), ref, strict=True):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_polar_wind_noise_equals_reference() -> None:
+    rng = np.random.default_rng(12)
+    u = 1.0 + 0.2 * rng.standard_normal((6, 7))
+    v = 0.2 * rng.standard_normal((6, 7))
+    turn, dspeed = 0.075 * rng.standard_normal((6, 7)), 0.07 * rng.standard_normal((6, 7))
+    want = reference.polar_noise(u, v, turn, dspeed)
+    polar_noise(u, v, turn, dspeed)
+    np.testing.assert_allclose(u, want[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v, want[1], rtol=0, atol=1e-12)
+
+
+def test_polar_noise_turns_the_stable_wind() -> None:
+    """The stable environment's W_v = 0.001 m/s on u and v barely turns the wind (angle
+    std 0.003 rad); the polar form adds N(0, 0.075 rad) to the direction each step, so the
+    same environment meanders (0.10 rad): the reading matters."""
+    comp = generate_instance(environment("stable"), 0).tape
+    polar = generate_instance(environment("stable", **{"wind.noise": "polar"}), 0).tape
+
+    def angle_std(tape):  # type: ignore[no-untyped-def]
+        return float(np.arctan2(tape.wind_v, tape.wind_u)[:, 1:-1, 1:-1].std())
+
+    assert angle_std(comp) < 0.01
+    assert angle_std(polar) > 10 * angle_std(comp)
 
 
 def test_concentration_equals_reference_within_cutoff() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -34,10 +35,25 @@ def _cluttered():
 
 def test_free_motion_covers_half_a_metre_in_two_steps() -> None:
     world = make_world(load_environment("stable"))
-    x, y, hx, hy, arrived = drive_step(world, 20.0, 20.0, 20.0, 20.5, 0.5)
+    x, y, hx, hy, arrived = drive_step(world, 20.0, 20.0, 1.0, 0.0, 20.0, 20.5, 0.5)
     assert (x, y, arrived) == (20.0, 20.25, False) and (hx, hy) == (0.0, 1.0)
-    x, y, _, _, arrived = drive_step(world, x, y, 20.0, 20.5, 0.5)
+    x, y, _, _, arrived = drive_step(world, x, y, hx, hy, 20.0, 20.5, 0.5)
     assert (x, y, arrived) == (20.0, 20.5, True)
+
+
+def test_a_finite_turn_rate_turns_in_place_first() -> None:
+    """At 0.3 rad/s (0.15 rad per 0.5 s step) a quarter turn takes ceil(π/2 / 0.15) = 11
+    steps, 10 of them in place; then 0.5 m takes 2 more."""
+    world = make_world(environment("stable", **{"robot.turn_rate_radps": 0.3}))
+    x, y, hx, hy = 20.0, 20.0, 1.0, 0.0
+    path = []
+    for _ in range(13):
+        x, y, hx, hy, arrived = drive_step(world, x, y, hx, hy, 20.0, 20.5, 0.5)
+        path.append((x, y, math.atan2(hy, hx), arrived))
+    in_place = [p for p in path if (p[0], p[1]) == (20.0, 20.0)]
+    assert len(in_place) == 10
+    assert in_place[-1][2] == pytest.approx(10 * 0.15)
+    assert path[10][:2] == (20.0, 20.25) and path[11][:2] == (20.0, 20.5) and path[11][3]
 
 
 def test_laser_ranges_walls_rects_and_circles() -> None:
@@ -59,7 +75,7 @@ def test_drive_step_never_enters_obstacles_or_walls(x: float, y: float, angle: f
         return
     gx, gy = x + dist * math.cos(angle), y + dist * math.sin(angle)
     for _ in range(12):
-        x, y, _, _, arrived = drive_step(world, x, y, gx, gy, 0.5)
+        x, y, _, _, arrived = drive_step(world, x, y, 1.0, 0.0, gx, gy, 0.5)
         assert clearance(world, x, y) >= world.robot_radius_m - 1e-12
         if arrived:
             break
@@ -84,8 +100,10 @@ def test_many_robots_stay_in_the_free_space_for_whole_episodes() -> None:
 
 
 def test_surge_cast_finds_the_stable_source_from_border_starts_often() -> None:
-    """A sanity check that sensing, wind and motion fit together."""
-    config = load_environment("stable")
+    """A sanity check that sensing, wind and motion fit together, in the wide plume of the
+    SI reading (scale 1): in the calibrated world's narrow one, this simple surge-cast finds
+    the source for 3 of the 20 robots."""
+    config = environment("stable", **{"sensor.concentration_scale": 1.0})
     found = 0
     for seed in range(5):
         inst = generate_instance(config, seed)
