@@ -43,3 +43,15 @@ def test_plume_figures_are_what_the_maps_say() -> None:
     assert reach == round(float(last), 4)
     widths = [figures[f"stable_half_width_m_at_{d}m"] for d in (1, 5, 10, 20)]
     assert all(w >= 0 for w in widths) and widths[-1] >= widths[0]  # the plume spreads
+
+
+def test_the_default_scale_gives_the_thesiss_stable_plume_and_si_units_do_not() -> None:
+    """Most of the stable arena has no detectable odour and the plume reaches the downwind
+    wall in a minority of instances (thesis 4.3.1.1, 6.2); read in SI units (scale 1) it
+    reaches the wall in every one (docs/fidelity.md, "Concentration scale")."""
+    calibrated = plume_figures(10, environments=("stable",))
+    si = plume_figures(10, {"sensor.concentration_scale": 1.0}, environments=("stable",))
+    assert calibrated["stable_detectable_fraction"] < 0.1
+    assert calibrated["stable_reaches_wall_fraction"] < 0.5
+    assert si["stable_reaches_wall_fraction"] == 1.0
+    assert si["stable_detectable_fraction"] > 2 * calibrated["stable_detectable_fraction"]

@@ -89,10 +89,11 @@ def _one_plume(env_name: str, seed: int, world: World) -> dict[str, float]:
     return out
 
 
-def plume_figures(instances: int = 30, world: World | None = None) -> dict[str, float]:
+def plume_figures(instances: int = 30, world: World | None = None,
+                  environments: tuple[str, ...] = PLUME_ENVIRONMENTS) -> dict[str, float]:
     """Per thesis environment, each plume figure's mean over instances 0..instances−1."""
     out: dict[str, float] = {}
-    for env in PLUME_ENVIRONMENTS:
+    for env in environments:
         rows = [_one_plume(env, seed, world or {}) for seed in range(instances)]
         for key in rows[0]:
             name = "reaches_wall_fraction" if key == "reaches_wall" else key

@@ -19,9 +19,10 @@ from tests.conftest import environment
 
 
 def scripted_instance(sensing_steps: set[int] | None = None, wind: tuple[float, float] = (1.0, 0.0),
-                      source: tuple[float, float] = (-100.0, -100.0), **overrides: object
-                      ) -> EnvironmentInstance:
-    """40 × 40 m arena, uniform wind, odour exactly on `sensing_steps`."""
+                      source: tuple[float, float] = (-100.0, -100.0), peak: float = 1000.0,
+                      **overrides: object) -> EnvironmentInstance:
+    """40 × 40 m arena, uniform wind, odour exactly on `sensing_steps` (about `peak`
+    ng/m³ everywhere)."""
     config: EnvironmentConfig = environment("stable", **{"sensor.filter_alpha": 1.0,
                                                          **overrides})
     frames = config.n_steps + 1
@@ -38,7 +39,7 @@ def scripted_instance(sensing_steps: set[int] | None = None, wind: tuple[float, 
         wind_u=np.full((frames, 5, 5), wind[0], dtype=np.float32),
         wind_v=np.full((frames, 5, 5), wind[1], dtype=np.float32),
         offsets=offsets, fil_x=20 * ones, fil_y=20 * ones, fil_r=r * ones,
-        fil_peak=1000 * ones, fil_reach2=np.float32(1e12) * ones, frame_box=box,
+        fil_peak=peak * ones, fil_reach2=np.float32(1e12) * ones, frame_box=box,
         sources=np.array([source], dtype=np.float64))
     world = make_world(config)
     return EnvironmentInstance(config, 0, tape, world)

@@ -235,3 +235,31 @@ def test_f1_f2_f3_on_a_found_source() -> None:
     k = fitness_terms(res, config, "all")
     assert episode_fitness(res, "F3", config) == pytest.approx(d + 9.5 / 600 + k["u"] + k["l"])
     assert k["u"] == pytest.approx(0.0, abs=1e-9) and k["l"] == 1.0
+
+
+@pytest.mark.parametrize(("filter_input", "memory_steps"), [("raw", 16), ("saturated", 5)])
+def test_a_filter_of_the_raw_concentration_remembers_a_strong_plume(filter_input: str,
+                                                                    memory_steps: int) -> None:
+    """Odour of 10⁶ ng/m³ on steps 0..9, α = 0.5: the raw filter's state halves from 10⁶
+    and stays above D_t = 10 for 16 steps after the plume (10⁶ / 2¹⁷ < 10); clipped at S_t =
+    500 first, it starts from 500 and stays above 10 for 5 (500 / 2⁶ < 10)."""
+    inst = scripted_instance(set(range(10)), peak=1e6, **{"sensor.filter_alpha": 0.5,
+                                                           "sensor.filter_input": filter_input})
+    res = run_tree([Node("moveUpwind", {"d": 0.0})], inst, [(20.0, 20.0, 0.0)])
+    sensing = res.trajectory[:, 0, 2]
+    assert sensing[:10].all()
+    assert int(sensing[10:].sum()) == memory_steps and not sensing[10 + memory_steps:].any()
+
+
+@pytest.mark.parametrize(("last_detection_s", "upwind_steps"), [(None, 0), (-51.0, 19)])
+def test_hso_before_the_first_detection(last_detection_s: float | None,
+                                        upwind_steps: int) -> None:
+    """No odour ever. `if HSO(t = 60) then moveUpwind else moveDownwind`: a robot that never
+    sensed odour moves downwind throughout (the thesis's reading, 6.2); with the last
+    detection at −51 s, HSO(60) holds up to t = 9 s, so the 19 steps 0..18 go upwind."""
+    inst = scripted_instance(set(), **{"sensor.last_detection_s": last_detection_s})
+    res = run_tree([Node("HSO", {"t": 60.0}), Node("moveUpwind", {"d": 0.25}),
+                    Node("moveUpwind", {"d": -0.25})], inst, [(20.0, 20.0, 0.0)])
+    dx = np.diff(res.trajectory[:40, 0, 0].astype(np.float64))
+    assert int((dx < 0).sum()) == upwind_steps  # the wind blows along +x: upwind is −x
+    assert int((dx > 0).sum()) == 39 - upwind_steps

@@ -129,11 +129,14 @@ export async function runView(ctx, runId) {
         el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1))))))));
   }
 
+  // generation -> epoch seconds it was drawn, for those that came live (read by tests);
+  // set before the first draw, so that a reader never pairs this view's chart with the
+  // previous view's record
+  const shown = {};
+  window.plumeforgeShown = shown;
   renderHead();
   drawCharts();
   await Promise.all([loadBest(), trajectories.load(), loadValidations()]);
-  const shown = {}; // generation -> epoch seconds it was drawn, for those that came live
-  window.plumeforgeShown = shown;
 
   ctx.on("generation", async (g) => {
     if (g.run_id !== runId || gens.some((x) => x.generation === g.generation)) return;
