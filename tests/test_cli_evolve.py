@@ -36,6 +36,11 @@ def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_
     assert [h["best_fitness"] for h in one["history"]] == [h["best_fitness"]
                                                            for h in two["history"]]
     assert len(one["history"]) == 30
+    # the evaluation cache answered some individuals; the same ones with 1 or 2 processes
+    hits = [h["cache_hits"] for h in one["history"]]
+    assert hits == [h["cache_hits"] for h in two["history"]] and sum(hits) > 0
+    assert one["cache_hit_rate"] == round(sum(hits) / sum(h["evaluations"]
+                                                           for h in one["history"]), 4)
     # the service's run loop behind --local gives what the plain ask/evaluate/tell loop gives
     reference = local_reference("quick")
     assert one["population_sha256"] == reference["population_sha256"]

@@ -55,3 +55,14 @@ def test_the_default_scale_gives_the_thesiss_stable_plume_and_si_units_do_not() 
     assert calibrated["stable_reaches_wall_fraction"] < 0.5
     assert si["stable_reaches_wall_fraction"] == 1.0
     assert si["stable_detectable_fraction"] > 2 * calibrated["stable_detectable_fraction"]
+
+
+def test_a_bad_world_override_names_the_field() -> None:
+    for item, words in (("sensor.filter=2", ["sensor.filter", "not a field"]),
+                        ("sensor.filter_alpha=7", ["sensor.filter_alpha", "less than or equal"]),
+                        ("novalue", ["FIELD=VALUE"])):
+        done = subprocess.run([*PLUMEFORGE, "fidelity", "--instances", "1", "--set", item],
+                              capture_output=True, text=True, timeout=120,
+                              env={**os.environ, "COLUMNS": "200"})
+        assert done.returncode == 2, item
+        assert all(w in " ".join(done.stderr.split()) for w in words), done.stderr

@@ -161,7 +161,7 @@ class RobotConfig(_Model):
     turn_rate_radps: Annotated[float | None, Field(gt=0, le=100)] = None
     obstacle_influence_m: Annotated[float, Field(gt=0, le=10)] = 0.6
     # the turn between a spiral's consecutive segments: 90°, a rectilinear spiral (thesis
-    # 4.2.1: "makes a rectilinear spiral"); 60° closes the 6 segments of a spiral with
+    # 4.2: "makes a rectilinear spiral"); 60° closes the 6 segments of a spiral with
     # dis_inc = 0 into a hexagon (the earlier default); docs/fidelity.md, "Spiral"
     spiral_turn_deg: Annotated[float, Field(gt=0, lt=180)] = 90.0
 

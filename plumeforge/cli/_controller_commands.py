@@ -149,12 +149,29 @@ def fidelity(
                                            help="instances per environment and scenario")]
     = 30,
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+    world: Annotated[list[str] | None, typer.Option(
+        "--set", metavar="FIELD=VALUE",
+        help="an environment field set in every environment, e.g. "
+             "sensor.concentration_scale=1 (the SI reading); repeatable")] = None,
 ) -> None:
     """How this world compares with the thesis's: plume extent per environment, and the
     validation of the thesis's own controllers in their scenarios (docs/fidelity.md)."""
-    from common.benchmarking import fidelity_report
+    import yaml
 
-    print_figures(fidelity_report(instances), as_json)
+    from common.benchmarking import fidelity_report
+    from common.config import ConfigError, load_environment, with_overrides
+
+    overrides = {}
+    for item in world or []:
+        field, sep, value = item.partition("=")
+        if not sep or not field:
+            raise typer.BadParameter(f"{item!r} is not FIELD=VALUE", param_hint="--set")
+        overrides[field.strip()] = yaml.safe_load(value)  # 1.4e-5, null, saturated, 90
+    try:
+        with_overrides(load_environment("stable"), overrides, "--set")
+    except ConfigError as err:
+        raise typer.BadParameter(str(err), param_hint="--set") from None
+    print_figures(fidelity_report(instances, overrides), as_json)
 
 
 def register(app: typer.Typer, bench: typer.Typer) -> None:
