@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -68,13 +69,27 @@ def test_dependency_step_installs_exactly_the_pinned_dependencies(tmp_path: Path
     assert all("==" in line for line in wanted)  # "with the pinned deps"
 
 
-@pytest.mark.slow
-def test_warm_cache_fills_the_numba_cache_under_xdg_cache_home(tmp_path: Path) -> None:
+def test_warm_cache_fills_the_numba_cache_under_xdg_cache_home(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The script compiles into the folder plumeforge names under XDG_CACHE_HOME (the one
+    a worker reads at start). The folder starts as a copy of the suite's warm cache less
+    the plume generator's kernel, so the script has exactly that kernel to compile and
+    write (from an empty cache, the same run compiles everything: about a minute)."""
+    import common
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    target = Path(common._numba_cache_dir())  # the folder a process with this XDG uses
+    shutil.copytree(os.environ["NUMBA_CACHE_DIR"], target)
+    generator = [p for p in target.rglob("_generate._generate-*") if p.is_file()]
+    assert generator  # its index and machine code, now removed
+    for path in generator:
+        path.unlink()
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["XDG_CACHE_HOME"] = str(tmp_path)
     done = subprocess.run([sys.executable, str(ROOT / "deploy" / "warm_cache.py")], env=env,
                           cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     (cache,) = (tmp_path / "plumeforge" / "numba").iterdir()  # one folder: this source hash
-    assert str(cache) in done.stdout
-    assert list(cache.rglob("*.nbi")) and list(cache.rglob("*.nbc"))  # index + machine code
+    assert cache == target and str(cache) in done.stdout
+    written = {p.name for p in cache.rglob("_generate._generate-*")}
+    assert any(n.endswith(".nbi") for n in written) and any(n.endswith(".nbc")
+                                                            for n in written)

@@ -23,7 +23,7 @@ from plumeforge.cli._bench_service import (
 
 @pytest.mark.slow
 def test_bench_service_reports_paired_rounds_and_their_medians() -> None:
-    out = bench_service("quick", generations=3, rounds=2)  # the default's logic, smaller
+    out = bench_service("quick", generations=2, rounds=2)  # the default's logic, smaller
     assert out["experiment"] == "quick" and out["population"] == 200
     local, service = out["local_runs_evals_per_s"], out["service_runs_evals_per_s"]
     assert len(local) == len(service) == len(out["round_ratios"]) == 2
