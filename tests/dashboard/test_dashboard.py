@@ -24,6 +24,8 @@ from tests.api.stack import Stack, experiment, finish_validation, wait_run
 from tests.dashboard.conftest import NARROW, Watched, screenshot
 from tests.services.procs import spawn, stop
 
+LONG = 5000  # generations of the runs the tests watch live
+
 
 def wait_for(check: Any, timeout: float = 60, what: str = "condition") -> Any:
     end = time.time() + timeout
@@ -37,8 +39,9 @@ def wait_for(check: Any, timeout: float = 60, what: str = "condition") -> Any:
 
 @pytest.fixture
 def long_run(api: httpx.Client) -> Iterator[dict[str, Any]]:
-    """A run long enough to watch (400 generations), cancelled at the end."""
-    r = api.post("/api/runs", json=experiment(name="live", population=30, generations=400,
+    """A run long enough to watch, cancelled at the end: LONG generations, several
+    minutes even with the evaluation cache answering most of a converged population."""
+    r = api.post("/api/runs", json=experiment(name="live", population=30, generations=LONG,
                                               evaluations=1, seed=21))
     assert r.status_code == 201, r.text
     run = r.json()
@@ -95,7 +98,7 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
         """What the view draws (its generation count, and the generations that came by
         events), then what the API reports, read in that order: the view is never ahead."""
         drawn, live = page.evaluate(
-            "[Number(document.querySelector('#view').dataset.generations), "
+            "[Number(document.querySelector('#view > .route').dataset.generations), "
             "Object.keys(window.plumeforgeShown).map(Number)]")
         reported = int(api.get(f"/api/runs/{run_id}").json()["generations_done"])
         assert drawn <= reported and all(g < reported for g in live), (
@@ -129,9 +132,10 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
     run = api.get(f"/api/runs/{run_id}").json()
     assert run["status"] == "paused"
     expect(page.locator("[data-stat=generation]")).to_have_text(
-        f"{run['generations_done']} / 400", timeout=10_000)
+        f"{run['generations_done']} / {LONG}", timeout=10_000)
     expect(page.locator("[data-stat=best]")).to_have_text(f"{run['best_fitness']:.4f}")
-    assert int(page.get_attribute("#view", "data-generations") or 0) == run["generations_done"]
+    assert int(page.get_attribute("#view > .route", "data-generations") or 0) == run[
+        "generations_done"]
     best = api.get(f"/api/runs/{run_id}/best").json()
     expect(page.locator("#best-code")).to_have_text(best["code_simplified"])
     page.click("[data-mode=plain]")
@@ -266,7 +270,7 @@ def test_workers_view_shows_joins_and_leaves_live(stack: Stack, watched: Watched
         expect(page.locator("[data-stat=live]")).to_have_text(str(len(before) + 1))
         # work for both: the new worker's evaluations show in its row as they happen
         r = api.post("/api/runs", json=experiment(name="for_workers", population=60,
-                                                  generations=400, seed=8))
+                                                  generations=LONG, seed=8))
         assert r.status_code == 201, r.text
 
         def evaluations() -> int:

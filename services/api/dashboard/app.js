@@ -14,10 +14,12 @@ import { workersView } from "./views/workers.js";
 const view = document.getElementById("view");
 let current = null; // the view on screen: {cleanups: [], alive: bool}
 
-/** What a view gets: its root element, and ways to listen or poll that stop with it. */
-function context() {
+/** What a view gets: its own root element, and ways to listen or poll that stop with it.
+ * A view still awaiting the API when the route changes writes only into its own root,
+ * which is no longer in the page. */
+function context(root) {
   const ctx = {
-    view, alive: true, cleanups: [],
+    view: root, alive: true, cleanups: [],
     // a failed update says so in the page, never as an unhandled rejection
     guard(fn) {
       return (...args) => {
@@ -37,7 +39,8 @@ function context() {
 
 async function route() {
   if (current) { current.alive = false; current.cleanups.forEach((f) => f()); }
-  const ctx = context();
+  const root = el("div", { class: "route" });
+  const ctx = context(root);
   current = ctx;
   const hash = location.hash || "#/runs";
   const parts = hash.slice(2).split("/");
@@ -45,7 +48,7 @@ async function route() {
     if (a.dataset.nav === parts[0]) a.setAttribute("aria-current", "page");
     else a.removeAttribute("aria-current");
   }
-  view.replaceChildren();
+  view.replaceChildren(root);
   delete view.dataset.ready; // set to this route once its view has rendered
   view.dataset.view = parts[0] === "runs" && parts[1] ? (parts[2] || "run") : parts[0];
   try {

@@ -129,9 +129,8 @@ export async function runView(ctx, runId) {
         el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1))))))));
   }
 
-  // generation -> epoch seconds it was drawn, for those that came live (read by tests);
-  // set before the first draw, so that a reader never pairs this view's chart with the
-  // previous view's record
+  if (!ctx.alive) return; // the route changed while this view loaded: it stops here
+  // generation -> epoch seconds it was drawn, for those that came live (read by tests)
   const shown = {};
   window.plumeforgeShown = shown;
   renderHead();
@@ -145,13 +144,16 @@ export async function runView(ctx, runId) {
       const gap = await api(`/api/runs/${runId}/generations?after=${lastKnown}`);
       for (const x of gap) if (!gens.some((y) => y.generation === x.generation)) gens.push(x);
     }
-    if (!gens.some((x) => x.generation === g.generation)) gens.push(g);
+    // another event's gap fetch, awaited meanwhile, may have brought this generation in
+    // already: then it was drawn by that fetch, not by this event
+    const byEvent = !gens.some((x) => x.generation === g.generation);
+    if (byEvent) gens.push(g);
     gens.sort((a, b) => a.generation - b.generation);
     run = { ...run, generations_done: Math.max(run.generations_done, g.generation + 1),
             best_fitness: run.best_fitness === null ? g.best_fitness
               : Math.min(run.best_fitness, g.best_fitness) };
     drawCharts();
-    shown[g.generation] = Date.now() / 1000; // when it reached the screen (read by tests)
+    if (byEvent) shown[g.generation] = Date.now() / 1000; // when it reached the screen
     renderHead();
     if (!best || g.best_fitness <= best.fitness) await loadBest();
     await trajectories.load();
