@@ -129,6 +129,11 @@ class ExperimentConfig(_Model):
     # pose, thesis 4.2.1.2), or from new ones for each individual and generation
     # ("per_evaluation", the earlier default); docs/fidelity.md, "Start poses"
     start_poses: Literal["per_trial", "per_evaluation"] = "per_trial"
+    # with per-trial poses, what makes two individuals share one evaluation in a run:
+    # an equal genome ("genome"), or an equal genome once introns are removed
+    # ("intron_free": more hits, but intron removal runs on the coordinator, about 0.3 ms
+    # a tree); "off" evaluates everything; docs/fidelity.md, "The evaluation cache"
+    evaluation_cache: Literal["genome", "intron_free", "off"] = "genome"
     validation_instances: Annotated[int, Field(ge=1, le=10_000)] = 30
     mutation: Literal["chapter3", "chapter4"] = "chapter4"
     crossover_rate: Annotated[float, Field(ge=0, le=1)] = 0.7

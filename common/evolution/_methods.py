@@ -207,11 +207,14 @@ class Method(ABC):
 
     def cache_key(self, payload: Payload) -> str | None:
         """Equal for two individuals whose evaluations in this run are equal (the
-        evaluation cache, common/evolution/_cache.py): the individual without its introns,
-        when start poses are per trial; None when every evaluation draws its own."""
-        if self.scenario.start_poses != "per_trial":
+        evaluation cache, common/evolution/_cache.py), when start poses are per trial: the
+        hash of the individual (`evaluation_cache: genome`) or of the individual without
+        its introns (`intron_free`); None when every evaluation draws its own poses or the
+        cache is off."""
+        mode = self.exp.evaluation_cache
+        if self.scenario.start_poses != "per_trial" or mode == "off":
             return None
-        return payload_sha256(self.simplified(payload))
+        return payload_sha256(self.simplified(payload) if mode == "intron_free" else payload)
 
     # -- what the run's numbers mean -------------------------------------------------------
     @cached_property
@@ -453,8 +456,9 @@ class DetectionMapGAMethod(InfotaxisGAMethod):
         return EvaluationOutcome(rmse, [{"fitness": rmse, "rmse": rmse}])
 
     def cache_key(self, payload: Payload) -> str | None:
-        """The genes: an RMSE on the run's instance involves no start pose."""
-        return payload_sha256(payload)
+        """The genes (unless the cache is off): an RMSE on the run's instance involves no
+        start pose."""
+        return None if self.exp.evaluation_cache == "off" else payload_sha256(payload)
 
     def fitness_range(self) -> tuple[float, float]:
         """An RMSE between two maps of probabilities, in [0, 1]."""

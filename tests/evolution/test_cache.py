@@ -21,8 +21,10 @@ def test_a_plan_evaluates_each_new_key_once_and_fills_in_the_rest() -> None:
 
 def test_a_cached_fitness_is_the_fresh_evaluation_of_any_generation_and_index() -> None:
     """Per-trial poses: an individual scores the same in every generation and at every
-    index, and so does its intron-free form, which is what the cache keys on."""
-    exp = load_experiment("quick").model_copy(update={"population": 24})
+    index, and so does its intron-free form, which `evaluation_cache: intron_free` keys
+    on."""
+    exp = load_experiment("quick").model_copy(update={"population": 24,
+                                                      "evaluation_cache": "intron_free"})
     method = method_of(exp)
     payloads = method.ask(method.init())
     simpler = 0
@@ -47,10 +49,22 @@ def test_per_evaluation_poses_switch_the_cache_off() -> None:
     assert len(fitness) > 1  # new poses each generation: the same tree scores differently
 
 
-@pytest.mark.parametrize("name", ["quick", "ei_short"])
-def test_a_run_with_the_cache_equals_the_run_without(name: str,
+def test_the_genome_key_tells_apart_what_intron_removal_would_merge() -> None:
+    exp = load_experiment("quick").model_copy(update={"population": 24})
+    assert exp.evaluation_cache == "genome"  # the default
+    method = method_of(exp)
+    payload = next(p for p in method.ask(method.init()) if method.simplified(p) != p)
+    assert method.cache_key(payload) != method.cache_key(method.simplified(payload))
+    off = method_of(exp.model_copy(update={"evaluation_cache": "off"}))
+    assert off.cache_key(payload) is None
+
+
+@pytest.mark.parametrize(("name", "mode"), [("quick", "genome"), ("quick", "intron_free"),
+                                            ("ei_short", "genome")])
+def test_a_run_with_the_cache_equals_the_run_without(name: str, mode: str,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    exp = load_experiment(name).model_copy(update={"generations": 4, "population": 30})
+    exp = load_experiment(name).model_copy(update={"generations": 4, "population": 30,
+                                                   "evaluation_cache": mode})
     calls: list[int] = []
 
     def counting(evaluator: LocalEvaluator):  # type: ignore[no-untyped-def]
