@@ -2,11 +2,12 @@
 
 With per-trial start poses (the experiment's `start_poses`), an evaluation is
 a pure function of the controller and the run's instance and seeds: the same
-controller scores the same fitness and metrics in every generation. Trees
-are keyed after intron removal (common.gp.simplify never changes behaviour),
-so two trees that differ only in code that never runs share one evaluation.
-A method whose evaluations differ per individual gives no key (None), and
-then everything is evaluated.
+controller scores the same fitness and metrics in every generation. The key
+is the method's (`Method.cache_key`, set by the experiment's
+`evaluation_cache`): the genome, or the tree after intron removal
+(common.gp.simplify never changes behaviour), so that two trees differing only
+in code that never runs share one evaluation. An individual without a key
+(None: poses per evaluation, or the cache off) is always evaluated.
 
 The cache is an optimisation only: a resumed run starts with an empty one and
 evaluates again what it would have found there, with the same numbers.
