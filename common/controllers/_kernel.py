@@ -42,11 +42,10 @@ from common.sim import (
     World,
     anemometer,
     drive_step,
+    goal_steps,
     hot_kernel,
-    motion_budget,
     near_source,
     sense,
-    turn_steps,
 )
 
 __all__ = ["F_COLUMNS", "I_COLUMNS", "MOTION_NONE", "run_episode_kernel"]
@@ -122,10 +121,8 @@ def _set_goal(fs: np.ndarray, ist: np.ndarray, r: int, dx: float, dy: float, len
     turning towards it."""
     fs[r, GX] = fs[r, X] + length * dx
     fs[r, GY] = fs[r, Y] + length * dy
-    ist[r, LEFT] = max(1, motion_budget(length, world, dt))
-    if length != 0.0:
-        sign = 1.0 if length > 0.0 else -1.0
-        ist[r, LEFT] += turn_steps(world, fs[r, HX], fs[r, HY], sign * dx, sign * dy, dt)
+    ist[r, LEFT] = goal_steps(world, fs[r, X], fs[r, Y], fs[r, HX], fs[r, HY], fs[r, GX],
+                              fs[r, GY], dt)
 
 
 @njit(cache=True, inline="always")
@@ -141,11 +138,7 @@ def _start_terminal(node: int, ctl: CompiledController, fs: np.ndarray, ist: np.
         gx, gy = infotaxis_goal(info, r, fs[r, X], fs[r, Y])
         fs[r, GX] = gx
         fs[r, GY] = gy
-        dist = math.sqrt((gx - fs[r, X]) ** 2 + (gy - fs[r, Y]) ** 2)
-        ist[r, LEFT] = max(1, motion_budget(dist, world, dt))
-        if dist > 1e-9:
-            ist[r, LEFT] += turn_steps(world, fs[r, HX], fs[r, HY], (gx - fs[r, X]) / dist,
-                                       (gy - fs[r, Y]) / dist, dt)
+        ist[r, LEFT] = goal_steps(world, fs[r, X], fs[r, Y], fs[r, HX], fs[r, HY], gx, gy, dt)
         return
     wu, wv = anemometer(tape, step, fs[r, X], fs[r, Y])
     speed = math.sqrt(wu * wu + wv * wv)

@@ -17,7 +17,7 @@ from common.sim._generate import (
 from common.sim._geometry import clearance, raycast
 from common.sim._jit import hot_kernel
 from common.sim._maps import PlumeMaps, plume_maps
-from common.sim._motion import drive_step, motion_budget, turn_steps
+from common.sim._motion import drive_step, goal_steps, motion_budget, turn_steps
 from common.sim._scripted import near_source, surge_cast_episode
 from common.sim._sensing import (
     anemometer,
@@ -59,6 +59,7 @@ __all__ = [
     "episode_start",
     "filament_peak",
     "generate_instance",
+    "goal_steps",
     "grid_shape",
     "hot_kernel",
     "interpolate_wind",

@@ -26,7 +26,7 @@ from numba import njit
 from common.sim._geometry import clearance, raycast
 from common.sim._tape import World
 
-__all__ = ["REPULSION_M2", "drive_step", "motion_budget", "turn_steps"]
+__all__ = ["REPULSION_M2", "drive_step", "goal_steps", "motion_budget", "turn_steps"]
 
 REPULSION_M2 = 0.02  # η of the repulsive potential, m² per beam
 
@@ -45,6 +45,20 @@ def turn_steps(world: World, hx: float, hy: float, dx: float, dy: float, dt_s: f
         return 0
     angle = abs(math.atan2(hx * dy - hy * dx, hx * dx + hy * dy))
     return int(math.ceil(angle / (world.turn_rate_radps * dt_s) - 1e-9))
+
+
+@njit(cache=True, inline="always")
+def goal_steps(world: World, x: float, y: float, hx: float, hy: float, gx: float, gy: float,
+               dt_s: float) -> int:
+    """Steps a motion from (x, y), heading along (hx, hy), to the goal (gx, gy) may last:
+    its :func:`motion_budget` (at least one), plus the steps of turning towards the goal."""
+    dx = gx - x
+    dy = gy - y
+    dist = math.sqrt(dx * dx + dy * dy)
+    steps = max(1, motion_budget(dist, world, dt_s))
+    if dist > 1e-9:
+        steps += turn_steps(world, hx, hy, dx / dist, dy / dist, dt_s)
+    return steps
 
 
 @njit(cache=True, inline="always")

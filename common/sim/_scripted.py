@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from common.sim._jit import hot_kernel
-from common.sim._motion import drive_step, motion_budget, turn_steps
+from common.sim._motion import drive_step, goal_steps
 from common.sim._sensing import anemometer, sense
 from common.sim._tape import PlumeTape, World
 
@@ -107,8 +107,8 @@ def _run(tape: PlumeTape, world: World, fs: np.ndarray, ist: np.ndarray,
                         ist[r, _LEG_DONE] = 0
                 fs[r, _GX] = x + _LEG_M * dx
                 fs[r, _GY] = y + _LEG_M * dy
-                ist[r, _LEFT] = (motion_budget(_LEG_M, world, dt)
-                                 + turn_steps(world, fs[r, _HX], fs[r, _HY], dx, dy, dt))
+                ist[r, _LEFT] = goal_steps(world, x, y, fs[r, _HX], fs[r, _HY], fs[r, _GX],
+                                           fs[r, _GY], dt)
             nx, ny, hx, hy, arrived = drive_step(world, x, y, fs[r, _HX], fs[r, _HY],
                                                  fs[r, _GX], fs[r, _GY], dt)
             fs[r, _HX] = hx
