@@ -140,6 +140,6 @@ def run_episode(ctl: CompiledController, instance: EnvironmentInstance, poses: n
         final_distance_m=final, n_so=fs[:, N_SO], n_nso=fs[:, N_NSO], up_s=fs[:, UP_S],
         cross_s=fs[:, CROSS_S], down_s=fs[:, DOWN_S], up_n=fs[:, UP_N],
         cross_n=fs[:, CROSS_N], down_n=fs[:, DOWN_N], trajectory=traj if record else None,
-        max_distance_m=instance.config.max_distance_m(instance.tape.sources.tolist()),
+        max_distance_m=instance.max_distance_m,
         infotaxis=info if ctl.infotaxis.size else None,
     )

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numba import njit
@@ -60,6 +60,11 @@ class EnvironmentInstance:
     @property
     def nbytes(self) -> int:
         return tape_nbytes(self.tape)
+
+    @cached_property
+    def max_distance_m(self) -> float:
+        """D of the fitness functions on this instance (its sources fixed)."""
+        return self.config.max_distance_m(self.tape.sources.tolist())
 
 
 def make_world(config: EnvironmentConfig) -> World:
