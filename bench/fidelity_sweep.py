@@ -58,9 +58,8 @@ def _grids() -> dict[str, list[dict[str, Any]]]:
 def _row(args: tuple[dict[str, Any], int]) -> dict[str, Any]:
     world, n = args
     plume = plume_figures(n, world)
-    ctl = controller_figures(n, world, only=tuple(CONTROLLER_SCENARIOS))
-    return {"world": world, **plume, **{k: v for k, v in ctl.items() if k.endswith("_success")
-                                        and "wind_tunnel" not in k}}
+    ctl = controller_figures(n, world, wind_tunnel=False)
+    return {"world": world, **plume, **{k: v for k, v in ctl.items() if k.endswith("_success")}}
 
 
 def main() -> None:

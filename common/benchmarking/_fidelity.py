@@ -120,17 +120,17 @@ def _validated(name: str, environment: str, start: str, robots: int, gpi: str | 
 
 
 def controller_figures(instances: int = 30, world: World | None = None,
-                       only: tuple[str, ...] = ()) -> dict[str, Any]:
+                       wind_tunnel: bool = True) -> dict[str, Any]:
     """`<controller>_<environment>_<start>_success` and `..._median_s` of every thesis
-    controller in its own scenario, and of the chapter-6 ones in the wind tunnel."""
+    controller in its own scenario, and (`wind_tunnel`) of the chapter-6 ones in the wind
+    tunnel."""
     out: dict[str, Any] = {}
     runs = [(n, env, start, robots, gpi)
             for n, (env, start, robots, gpi) in CONTROLLER_SCENARIOS.items()]
-    runs += [(n, "wind_tunnel", start, robots, gpi)
-             for n, (start, robots, gpi) in WIND_TUNNEL.items()]
+    if wind_tunnel:
+        runs += [(n, "wind_tunnel", start, robots, gpi)
+                 for n, (start, robots, gpi) in WIND_TUNNEL.items()]
     for name, env, start, robots, gpi in runs:
-        if only and name not in only:
-            continue
         figures = _validated(name, env, start, robots, gpi, instances, world or {})
         for key, value in figures.items():
             out[f"{name}_{env}_{start}_{key}"] = value
