@@ -60,7 +60,10 @@ def test_the_default_scale_gives_the_thesiss_stable_plume_and_si_units_do_not() 
 def test_a_bad_world_override_names_the_field() -> None:
     for item, words in (("sensor.filter=2", ["sensor.filter", "not a field"]),
                         ("sensor.filter_alpha=7", ["sensor.filter_alpha", "less than or equal"]),
-                        ("novalue", ["FIELD=VALUE"])):
+                        ("novalue", ["FIELD=VALUE"]),
+                        # valid in the 40 m arenas, not in the 4 m wind tunnel the report
+                        # also reads: refused before any work, not as a traceback midway
+                        ("sources.0.region.x_max=20", ["wind_tunnel", "inside the arena"])):
         done = subprocess.run([*PLUMEFORGE, "fidelity", "--instances", "1", "--set", item],
                               capture_output=True, text=True, timeout=120,
                               env={**os.environ, "COLUMNS": "200"})

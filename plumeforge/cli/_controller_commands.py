@@ -158,7 +158,7 @@ def fidelity(
     validation of the thesis's own controllers in their scenarios (docs/fidelity.md)."""
     import yaml
 
-    from common.benchmarking import fidelity_report
+    from common.benchmarking import PLUME_ENVIRONMENTS, fidelity_report
     from common.config import ConfigError, load_environment, with_overrides
 
     overrides = {}
@@ -167,8 +167,9 @@ def fidelity(
         if not sep or not field:
             raise typer.BadParameter(f"{item!r} is not FIELD=VALUE", param_hint="--set")
         overrides[field.strip()] = yaml.safe_load(value)  # 1.4e-5, null, saturated, 90
-    try:
-        with_overrides(load_environment("stable"), overrides, "--set")
+    try:  # up front, in every environment the report reads, before any work
+        for env in (*PLUME_ENVIRONMENTS, "wind_tunnel"):
+            with_overrides(load_environment(env), overrides, "--set")
     except ConfigError as err:
         raise typer.BadParameter(str(err), param_hint="--set") from None
     print_figures(fidelity_report(instances, overrides), as_json)
