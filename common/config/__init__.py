@@ -29,6 +29,7 @@ from common.config._loading import (
     load_experiment,
     parse_environment,
     parse_experiment,
+    read_yaml_config,
     with_overrides,
 )
 from common.config._paths import ConfigError, configs_dir
@@ -57,6 +58,7 @@ __all__ = [
     "method_names",
     "parse_environment",
     "parse_experiment",
+    "read_yaml_config",
     "read_infotaxis_params",
     "register_method_name",
     "resolve_params_file",

@@ -21,6 +21,7 @@ __all__ = [
     "load_experiment",
     "parse_environment",
     "parse_experiment",
+    "read_yaml_config",
     "with_overrides",
 ]
 
@@ -80,8 +81,9 @@ def with_overrides(config: EnvironmentConfig, overrides: Mapping[str, Any],
     return parse_environment(data, f"{config.name}+{source}")
 
 
-def _read_yaml(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any]]:
-    """The mapping in a bundled config (by name) or a YAML file (by path)."""
+def read_yaml_config(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any]]:
+    """The mapping in a bundled config of `kind` (a folder of configs/: ``experiments``) by
+    name, or in a YAML file by path; its `name` defaults to the file's stem."""
     path = Path(name_or_path)
     label = kind.rstrip("s")
     if not path.suffix:
@@ -103,13 +105,13 @@ def _read_yaml(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any
 
 def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
     """Load a bundled environment by name (``stable``) or any YAML file by path."""
-    path, data = _read_yaml(name_or_path, "environments")
+    path, data = read_yaml_config(name_or_path, "environments")
     return parse_environment(data, str(path))
 
 
 def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
     """Load a bundled experiment by name (``quick``) or any YAML file by path."""
-    path, data = _read_yaml(name_or_path, "experiments")
+    path, data = read_yaml_config(name_or_path, "experiments")
     return parse_experiment(data, str(path))
 
 

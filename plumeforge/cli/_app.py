@@ -10,6 +10,7 @@ from __future__ import annotations
 import typer
 
 from plumeforge.cli import (
+    _campaign_commands,
     _client,
     _controller_commands,
     _gp_commands,
@@ -22,7 +23,7 @@ from plumeforge.cli import (
 __all__ = ["build_app", "main"]
 
 _MODULES = (_sim_commands, _controller_commands, _gp_commands, _infotaxis_commands,
-            _service_commands, _client, _worker_commands)
+            _service_commands, _client, _worker_commands, _campaign_commands)
 
 
 def build_app() -> typer.Typer:

@@ -1,0 +1,26 @@
+"""Campaigns: configs crossed into cells × trials, their statistics and their reports.
+
+docs/campaigns.md describes the config, the metrics, the statistical procedure
+(the thesis's) and the report.
+"""
+
+from common.campaign._config import (
+    METRICS,
+    CampaignCell,
+    CampaignConfig,
+    Comparison,
+    load_campaign,
+    parse_campaign,
+)
+from common.campaign._outputs import (
+    analyse_campaign,
+    read_campaign_results,
+    write_campaign_report,
+)
+from common.campaign._report import write_report
+from common.campaign._results import GroupAnalysis, PairwiseResult
+from common.campaign._stats import analyse, analyse_rows
+
+__all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "GroupAnalysis",
+           "PairwiseResult", "analyse", "analyse_campaign", "analyse_rows", "load_campaign",
+           "parse_campaign", "read_campaign_results", "write_campaign_report", "write_report"]

@@ -1,0 +1,247 @@
+"""Campaign configuration: a base experiment, factors crossed into cells, trials, comparisons.
+
+A campaign is the thesis's unit of evidence: every cell (one combination of the
+factors' levels) is evolved in `trials` independent trials, and trial s of every
+cell uses seed ``first_seed + s`` — the same training instance and the same
+evaluation seeds — so comparisons between cells are paired (docs/campaigns.md).
+
+A factor's levels are either values of the experiment field it is named after::
+
+    factors:
+      algorithm: [g1, sgp]
+      environment: [stable, meandering]
+
+or named overlays of experiment fields, for approaches that differ in more than one
+field; ``{field}`` in a string is filled from the cell's experiment::
+
+    factors:
+      approach:
+        G: {method: gp}
+        GPI: {method: gpi, infotaxis: {params_file: "ei_{environment}_{start}"}}
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from common.config import (
+    ConfigError,
+    ExperimentConfig,
+    format_validation_error,
+    load_experiment,
+    parse_experiment,
+    read_yaml_config,
+)
+
+__all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "load_campaign",
+           "parse_campaign"]
+
+# what is measured on every trial (docs/campaigns.md), in display order, with its label
+METRICS: dict[str, str] = {
+    "success_rate": "validation success rate",
+    "median_duration_s": "median duration of successful searches (s)",
+    "best_fitness": "best fitness (training)",
+    "tree_size": "size of the best (nodes)",
+    "tree_size_intron_free": "size of the best without introns (nodes)",
+    "evaluations_to_best": "evaluations until the best was found",
+}
+
+Scalar = str | int | float | bool
+_EXPERIMENT_FIELDS = set(ExperimentConfig.model_fields)
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Comparison(_Model):
+    """Compare the levels of `factor` within each combination of the `within` factors
+    (default: every other factor), on `metrics` (default: all of METRICS)."""
+
+    factor: str
+    within: list[str] | None = None
+    metrics: list[str] = Field(default_factory=lambda: list(METRICS))
+
+    @model_validator(mode="after")
+    def _known_metrics(self) -> Comparison:
+        for metric in self.metrics:
+            if metric not in METRICS:
+                raise ValueError(f"unknown metric {metric!r}; allowed: {', '.join(METRICS)}")
+        return self
+
+
+Levels = list[Scalar] | dict[str, dict[str, Any]]
+
+
+class CampaignConfig(_Model):
+    """A campaign: cells = the cross product of `factors`, each run in `trials` trials."""
+
+    name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
+    set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
+    factors: dict[str, Levels]
+    trials: Annotated[int, Field(ge=1, le=1000)] = 30
+    first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
+    alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
+    compare: list[Comparison] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> CampaignConfig:
+        if not self.factors:
+            raise ValueError("factors: give at least one factor")
+        for factor, levels in self.factors.items():
+            _check_levels(factor, levels)
+        _check_fields("set", self.set)
+        for comparison in self.compare:
+            if comparison.factor not in self.factors:
+                raise ValueError(f"compare.factor {comparison.factor!r} is not a factor; "
+                                 f"factors: {', '.join(self.factors)}")
+            others = [f for f in self.factors if f != comparison.factor]
+            for other in comparison.within or []:
+                if other not in others:
+                    raise ValueError(f"compare.within {other!r}: not one of the other factors "
+                                     f"({', '.join(others)})")
+        return self
+
+    def within(self, comparison: Comparison) -> list[str]:
+        """The factors that stay fixed in each group of `comparison`."""
+        if comparison.within is not None:
+            return list(comparison.within)
+        return [f for f in self.factors if f != comparison.factor]
+
+    def level_labels(self, factor: str) -> list[str]:
+        levels = self.factors[factor]
+        return list(levels) if isinstance(levels, dict) else [str(v) for v in levels]
+
+    def cells(self, base: ExperimentConfig | None = None) -> list[CampaignCell]:
+        """Every cell, factors varying slowest-first in their order, each validated."""
+        base_exp = base if base is not None else self.base_experiment()
+        start = {**base_exp.model_dump(), **self.set}
+        cells = []
+        for index, combo in enumerate(itertools.product(*(self._overlays(f)
+                                                          for f in self.factors))):
+            labels = {factor: label for factor, (label, _) in zip(self.factors, combo,
+                                                                   strict=True)}
+            data = start
+            for _, overlay in combo:
+                data = _merged(data, overlay)
+            cells.append(CampaignCell(index, labels, _validated(self, index, labels, data)))
+        return cells
+
+    def base_experiment(self) -> ExperimentConfig:
+        if isinstance(self.base, str):
+            return load_experiment(self.base)
+        return parse_experiment(self.base, f"campaign {self.name}: base")
+
+    def _overlays(self, factor: str) -> Iterator[tuple[str, dict[str, Any]]]:
+        levels = self.factors[factor]
+        if isinstance(levels, dict):
+            yield from levels.items()
+        else:
+            for value in levels:
+                yield str(value), {factor: value}
+
+
+@dataclass(frozen=True)
+class CampaignCell:
+    """One combination of levels; `experiment` is trial 0's (seed = first_seed)."""
+
+    index: int
+    labels: dict[str, str]  # factor -> level label
+    experiment: ExperimentConfig
+
+    @property
+    def label(self) -> str:
+        return ", ".join(f"{k}={v}" for k, v in self.labels.items())
+
+    def trial(self, campaign: CampaignConfig, trial: int) -> ExperimentConfig:
+        """The experiment of trial `trial`: the cell's, with seed first_seed + trial."""
+        seed = campaign.first_seed + trial
+        return self.experiment.model_copy(update={
+            "seed": seed, "name": f"{campaign.name}-c{self.index}-s{seed}"})
+
+
+def _check_levels(factor: str, levels: Levels) -> None:
+    if not levels:
+        raise ValueError(f"factors.{factor}: give at least one level")
+    if isinstance(levels, dict):
+        for label, overlay in levels.items():
+            _check_fields(f"factors.{factor}.{label}", overlay)
+    elif factor in ("name", "seed"):
+        raise ValueError(f"factors.{factor}: name and seed are the campaign's (trial s "
+                         "uses seed first_seed + s)")
+    elif factor not in _EXPERIMENT_FIELDS:
+        raise ValueError(f"factors.{factor}: a list of values must name an experiment field "
+                         f"(one of {', '.join(sorted(_EXPERIMENT_FIELDS))}); give named "
+                         "overlays ({label: {field: value}}) for anything else")
+    elif len({str(v) for v in levels}) != len(levels):
+        raise ValueError(f"factors.{factor}: levels repeat")
+
+
+def _check_fields(where: str, overlay: Mapping[str, Any]) -> None:
+    for key in overlay:
+        if key not in _EXPERIMENT_FIELDS or key in ("name", "seed"):
+            raise ValueError(f"{where}.{key}: not an experiment field a campaign sets "
+                             "(name and seed are the campaign's)")
+
+
+def _merged(data: Mapping[str, Any], overlay: Mapping[str, Any]) -> dict[str, Any]:
+    """`data` with `overlay`'s fields; a nested mapping (infotaxis) is merged, not replaced."""
+    out = dict(data)
+    for key, value in overlay.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _filled(value: Any, fields: Mapping[str, Any]) -> Any:
+    """Strings with ``{field}`` filled from the cell's experiment fields."""
+    if isinstance(value, str) and "{" in value:
+        try:
+            return value.format_map(fields)
+        except (KeyError, ValueError) as err:
+            raise ConfigError(f"{value!r}: cannot fill {err} (fields of the experiment "
+                              "only)") from None
+    if isinstance(value, Mapping):
+        return {k: _filled(v, fields) for k, v in value.items()}
+    return value
+
+
+def _validated(campaign: CampaignConfig, index: int, labels: Mapping[str, str],
+               data: dict[str, Any]) -> ExperimentConfig:
+    where = f"campaign {campaign.name}, cell {index} ({', '.join(labels.values())})"
+    data = {**_filled({k: v for k, v in data.items() if k != "description"}, data),
+            "name": f"{campaign.name}-c{index}", "seed": campaign.first_seed,
+            "description": f"campaign {campaign.name}: " + ", ".join(
+                f"{k}={v}" for k, v in labels.items())}
+    infotaxis = data.get("infotaxis")
+    if isinstance(infotaxis, dict) and infotaxis.get("params_file"):
+        data["infotaxis"] = {**infotaxis, "df": None, "r": None, "tau": None}
+    return parse_experiment(data, where)
+
+
+def parse_campaign(data: Any, source: str = "<campaign>") -> CampaignConfig:
+    """A campaign from a mapping; ConfigError naming `source` and every bad field (its
+    cells are expanded and validated too, so a bad level fails here, not mid-campaign)."""
+    try:
+        campaign = CampaignConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err, source)) from None
+    campaign.cells()
+    return campaign
+
+
+def load_campaign(name_or_path: str | Path) -> CampaignConfig:
+    """A bundled campaign by name (configs/campaigns/NAME.yaml) or any YAML file by path."""
+    path, data = read_yaml_config(name_or_path, "campaigns")
+    return parse_campaign(data, str(path))

@@ -1,0 +1,5 @@
+"""Campaigns on a coordinator: every trial of every cell as a run, and their results."""
+
+from services.campaigns._runner import CampaignProgress, run_campaign, trial_row
+
+__all__ = ["CampaignProgress", "run_campaign", "trial_row"]
