@@ -263,6 +263,10 @@ class Coordinator:
             with contextlib.suppress(queue.Full):
                 q.put_nowait((kind, data))
 
+    def publish(self, kind: str, data: dict[str, Any]) -> None:
+        """Send an event to every subscriber (the SSE stream), as the run loops do."""
+        self._event(kind, data)
+
     def subscribe(self, maxsize: int = 1000) -> queue.Queue[tuple[str, dict[str, Any]]]:
         q: queue.Queue[tuple[str, dict[str, Any]]] = queue.Queue(maxsize)
         self._subscribers.append(q)

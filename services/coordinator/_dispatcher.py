@@ -16,7 +16,9 @@ Rules (docs/service.md):
   attempt; after `max_attempts` attempts (a release does not count) the job
   fails, and its run with it;
 - a worker's long-poll is held until a job is free or its hold expires,
-  which is always before the worker's own get() times out.
+  which is always before the worker's own get() times out;
+- pending jobs are handed out round-robin between runs (:class:`FairQueue`), so a
+  small run is not starved by a big one whose generation was queued first.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from typing import Any
 
 from common.wire import JobMessage, ResultMessage
 
-__all__ = ["Dispatcher", "Job", "PendingQuery"]
+__all__ = ["Dispatcher", "FairQueue", "Job", "PendingQuery"]
 
 log = logging.getLogger("plumeforge.dispatcher")
 
@@ -74,6 +76,53 @@ class PendingQuery:
         self.expires_at = expires_at
 
 
+class FairQueue:
+    """Pending jobs, one FIFO per run, served round-robin between runs.
+
+    Each pop takes the next job of the run at the head of the rotation and moves that
+    run to the back; a job put back first (lost work, which holds up its generation)
+    also brings its run to the head. With one run this is a plain FIFO.
+    """
+
+    def __init__(self) -> None:
+        self._runs: collections.OrderedDict[str, collections.deque[Job]] = (
+            collections.OrderedDict())
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    def append(self, job: Job) -> None:
+        self._runs.setdefault(job.message.run_id, collections.deque()).append(job)
+        self._size += 1
+
+    def appendleft(self, job: Job) -> None:
+        run_id = job.message.run_id
+        self._runs.setdefault(run_id, collections.deque()).appendleft(job)
+        self._runs.move_to_end(run_id, last=False)
+        self._size += 1
+
+    def popleft(self) -> Job:
+        run_id, jobs = next(iter(self._runs.items()))
+        job = jobs.popleft()
+        if jobs:
+            self._runs.move_to_end(run_id)
+        else:
+            del self._runs[run_id]
+        self._size -= 1
+        return job
+
+    def remove(self, job_ids: set[str]) -> None:
+        """Forget the pending jobs among `job_ids`."""
+        for run_id in list(self._runs):
+            kept = collections.deque(j for j in self._runs[run_id] if j.job_id not in job_ids)
+            self._size -= len(self._runs[run_id]) - len(kept)
+            if kept:
+                self._runs[run_id] = kept
+            else:
+                del self._runs[run_id]
+
+
 class Dispatcher:
     """Pending jobs, held polls, in-flight jobs with leases and attempts."""
 
@@ -82,7 +131,7 @@ class Dispatcher:
         if max_attempts < 1:
             raise ValueError(f"max_attempts must be >= 1, got {max_attempts}")
         self._lock = threading.RLock()
-        self._pending: collections.deque[Job] = collections.deque()
+        self._pending = FairQueue()
         self._in_flight: dict[str, Job] = {}
         self._jobs: dict[str, Job] = {}
         self._polls: collections.deque[PendingQuery] = collections.deque()
@@ -104,7 +153,7 @@ class Dispatcher:
     def cancel(self, job_ids: set[str]) -> None:
         """Forget jobs (a cancelled or paused run); their late results are ignored."""
         with self._lock:
-            self._pending = collections.deque(j for j in self._pending if j.job_id not in job_ids)
+            self._pending.remove(job_ids)
             for jid in job_ids:
                 self._in_flight.pop(jid, None)
                 self._jobs.pop(jid, None)

@@ -11,8 +11,9 @@ from services.coordinator import Dispatcher, Job, PendingQuery
 
 
 def _job(jid: str, indices: list[int], done: list, lease: float = 60.0,
-         failed: list | None = None, fitness_range: tuple[float, float] = (0.0, 3.0)) -> Job:
-    msg = JobMessage(job_id=jid, attempt=1, run_id="r", generation=0, experiment="{}",
+         failed: list | None = None, fitness_range: tuple[float, float] = (0.0, 3.0),
+         run_id: str = "r") -> Job:
+    msg = JobMessage(job_id=jid, attempt=1, run_id=run_id, generation=0, experiment="{}",
                      items=[JobItem(index=i, payload={}) for i in indices])
     return Job(msg, lambda job, m: done.append((job.job_id, m.attempt, m.worker_id)), lease,
                fitness_range, None if failed is None else lambda job, why: failed.append(why))
@@ -160,3 +161,34 @@ def test_cancel_forgets_jobs_and_their_late_results() -> None:
     _poll(d, "w1", got, hold=0.0)
     d.reap()
     assert done == [] and got[-1] == b""
+
+
+def _taken(got: list[bytes]) -> list[str]:
+    return [str(json.loads(answer)["job_id"]) for answer in got]
+
+
+def test_runs_share_the_workers_round_robin() -> None:
+    """A small run queued behind a big run's generation is served at once, in turn."""
+    d, done, got = _dispatcher("w1"), [], []
+    d.submit([_job(f"big{k}", [k], done, run_id="big") for k in range(6)])
+    d.submit([_job(f"small{k}", [k], done, run_id="small") for k in range(2)])
+    for _ in range(8):
+        _poll(d, "w1", got)
+    assert _taken(got) == ["big0", "small0", "big1", "small1", "big2", "big3", "big4", "big5"]
+    assert d.snapshot()["pending"] == 0
+
+
+def test_a_requeued_job_goes_first_and_cancel_forgets_one_runs_jobs() -> None:
+    d, done, got = _dispatcher("w1", "w2"), [], []
+    d.submit([_job(f"a{k}", [k], done, run_id="a") for k in range(3)])
+    d.submit([_job(f"b{k}", [k], done, run_id="b") for k in range(3)])
+    _poll(d, "w2", got)  # a0 goes to w2, which then vanishes
+    assert d.worker_left("w2") == 1
+    taken: list[bytes] = []
+    for _ in range(3):
+        _poll(d, "w1", taken)
+    assert _taken(taken) == ["a0", "b0", "a1"]  # lost work first, then in turn
+    d.cancel({"b1", "b2"})
+    assert d.snapshot()["pending"] == 1
+    _poll(d, "w1", taken)
+    assert _taken(taken)[-1] == "a2"
