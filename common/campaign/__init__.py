@@ -17,10 +17,11 @@ from common.campaign._outputs import (
     read_campaign_results,
     write_campaign_report,
 )
-from common.campaign._report import write_report
+from common.campaign._report import rows_csv, write_report
 from common.campaign._results import GroupAnalysis, PairwiseResult
 from common.campaign._stats import analyse, analyse_rows
 
 __all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "GroupAnalysis",
            "PairwiseResult", "analyse", "analyse_campaign", "analyse_rows", "load_campaign",
-           "parse_campaign", "read_campaign_results", "write_campaign_report", "write_report"]
+           "parse_campaign", "read_campaign_results", "rows_csv", "write_campaign_report",
+           "write_report"]

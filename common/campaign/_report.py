@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import html
+import io
 import json
 import math
 import re
@@ -28,7 +29,7 @@ from matplotlib.figure import Figure
 
 from common.campaign._results import GroupAnalysis
 
-__all__ = ["write_report"]
+__all__ = ["rows_csv", "write_report"]
 
 DASH = "—"
 FIGURE_DPI = 150
@@ -142,13 +143,18 @@ def _columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
     return list(seen)
 
 
-def _write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> Path:
+def rows_csv(rows: Sequence[Mapping[str, Any]]) -> str:
     """The rows as CSV; a missing key or None is an empty field (pandas reads it as NaN)."""
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=_columns(rows), restval="")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: "" if v is None else v for k, v in row.items()})
+    out = io.StringIO(newline="")
+    writer = csv.DictWriter(out, fieldnames=_columns(rows), restval="")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if v is None else v for k, v in row.items()})
+    return out.getvalue()
+
+
+def _write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> Path:
+    path.write_text(rows_csv(rows), encoding="utf-8", newline="")
     return path
 
 
