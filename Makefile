@@ -30,16 +30,18 @@ $(CHROMIUM):
 	  { $(SUDO) apt-get update -qq && \
 	    $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
-# The numba kernels compile (about a minute on a fresh checkout) while the linters run;
+# The numba kernels compile (about a minute on a fresh checkout, in two processes) while the
+# linters run;
 # pytest then finds them cached (tests/warm_kernels.py; its conftest hook, for pytest run by
 # hand, is skipped here: PLUMEFORGE_WARM=0).
 test: $(STAMP) $(CHROMIUM)
-	@$(VENV)/bin/python -m tests.warm_kernels > /dev/null & warm=$$!; \
+	@$(VENV)/bin/python -m tests.warm_kernels runs > /dev/null & runs=$$!; \
+	  $(VENV)/bin/python -m tests.warm_kernels rest > /dev/null & rest=$$!; \
 	  $(VENV)/bin/ruff check . && $(VENV)/bin/mypy && PYTHONPATH=. $(VENV)/bin/lint-imports; \
-	  linted=$$?; wait $$warm; warmed=$$?; \
+	  linted=$$?; wait $$runs; warmed=$$?; wait $$rest; warmed=$$((warmed + $$?)); \
 	  [ $$warmed = 0 ] || echo "warming the numba kernels failed (python -m tests.warm_kernels)"; \
 	  [ $$linted = 0 ] && [ $$warmed = 0 ]
-	PLUMEFORGE_WARM=0 $(VENV)/bin/pytest -n 2 --dist loadfile
+	PLUMEFORGE_WARM=0 $(VENV)/bin/pytest -n 3 --dist loadfile
 
 # make screenshots   run the browser tests, which take the dashboard's pictures in
 #                    build/screenshots/ (git-ignored), and copy them into docs/screenshots/

@@ -6,10 +6,17 @@ this every process a test starts (`up`, its workers, the xdist workers
 themselves) compiled the same kernels at the same time, about 45 s of CPU
 each. ``python -m tests.warm_kernels`` prints what it warmed and how long it
 took; PLUMEFORGE_WARM=0 skips it.
+
+Two groups, which `make test` warms in two processes at once (one core each): the
+episode kernels (`runs`: almost all of it is the one tree-episode kernel, about
+a minute), and the functions tests call on their own (`rest`: the GP benchmarks,
+Infotaxis's map, the scripted surge-cast, the simulator's functions the reference
+interpreter calls one by one), which every xdist worker compiled again before.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -44,16 +51,39 @@ def warm_run(name: str, overrides: dict[str, object]) -> None:
     run_episode(method.controller(payloads[0]), instance, poses, seed, record=True)
 
 
-def main() -> None:
-    t0 = time.perf_counter()
-    for label, (name, overrides) in RUNS.items():
-        t = time.perf_counter()
-        warm_run(name, overrides)
-        print(f"  {label}: {time.perf_counter() - t:.1f} s", flush=True)
-    inst = cached_instance(load_environment("stable"), 0)
+def warm_rest() -> None:
+    """What tests call outside an episode kernel (each compiles on its first call)."""
+    from common.gp import osl_primitives, random_tree
+    from common.gp.benchmarks import run_trial
+    from common.infotaxis import PlumeModel, synthetic_searches
+    from common.sim import start_poses, surge_cast_episode
+    from tests.controllers.reference_interpreter import ReferenceEpisode
+
+    config = load_environment("stable")
+    inst = cached_instance(config, 0)
     plume_maps(inst.tape, inst.world)
-    print(f"numba kernels warm in {time.perf_counter() - t0:.1f} s", flush=True)
+    for problem in ("santa_fe", "koza1"):
+        run_trial(problem, "g1", 0, 10, 0)
+    model = PlumeModel(1.0, 10.0, 100.0)
+    synthetic_searches(model, model, searches=1, seed=0)
+    poses = start_poses(config, "corner", 0, 2, np.random.default_rng(0))
+    surge_cast_episode(inst.tape, inst.world, poses, 20, True)
+    pset = osl_primitives(team=False)
+    genome = random_tree(pset, np.random.default_rng(0), 3, "full")
+    ReferenceEpisode(pset, genome, inst, poses[:1], 0, True).run()
+
+
+GROUPS = {"runs": lambda: [warm_run(name, o) for name, o in RUNS.values()],
+          "rest": warm_rest}
+
+
+def main(groups: list[str]) -> None:
+    for group in groups or list(GROUPS):
+        t = time.perf_counter()
+        GROUPS[group]()
+        print(f"numba kernels of {group!r} warm in {time.perf_counter() - t:.1f} s",
+              flush=True)
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -1,13 +1,17 @@
-"""`plumeforge campaign run|report`: the thesis's campaigns (cells × paired trials)."""
+"""`plumeforge campaign run|report|submit|status|fetch`: the thesis's campaigns (cells ×
+paired trials), here (`run --local`) or on a service (`submit`, over the REST API)."""
 
 from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+
+from plumeforge.cli._client import DEFAULT_URL, TokenOpt, UrlOpt, _call
 
 if TYPE_CHECKING:
     from common.campaign import CampaignConfig
@@ -93,6 +97,84 @@ def campaign_report(
         raise typer.BadParameter(str(err), param_hint="RESULTS") from None
     written = write_campaign_report(config, rows, out or results)
     typer.echo(f"report: {written['report.html']}")
+
+
+@campaign_app.command("submit")
+def campaign_submit(
+    campaign: Annotated[str, typer.Argument(help="a bundled campaign or a YAML file")],
+    url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the campaign as JSON")] = False,
+) -> None:
+    """Start a campaign on a service; its base experiment is read here and sent whole."""
+    config = _load(campaign)
+    body = config.model_copy(update={"base": config.base_experiment().model_dump(mode="json")})
+    created = _call(url, token, "POST", "/api/campaigns", json=body.model_dump(mode="json"))
+    if as_json:
+        typer.echo(json.dumps(created))
+    else:
+        progress = created["progress"]
+        typer.echo(f"campaign {created['campaign_id']} ({created['name']}): "
+                   f"{progress['total']} runs")
+
+
+@campaign_app.command("status")
+def campaign_status(
+    campaign_id: Annotated[str, typer.Argument(help="the id `campaign submit` printed")],
+    url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+    wait: Annotated[bool, typer.Option("--wait", help="follow until the campaign ends")]
+    = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print the last state as JSON")]
+    = False,
+) -> None:
+    """Runs done of the total, evaluations per second and ETA (a bar with --wait)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    state = _call(url, token, "GET", f"/api/campaigns/{campaign_id}")
+    console = Console(stderr=True)
+    if wait:
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                      MofNCompleteColumn(), TextColumn("{task.fields[info]}"),
+                      console=console) as bar:
+            task = bar.add_task(f"{state['name']}: runs", total=state["progress"]["total"],
+                                info="")
+            while True:
+                p = state["progress"]
+                bar.update(task, completed=p["done"], info=_progress_info(p))
+                if state["status"] != "running":
+                    break
+                time.sleep(2.0)
+                state = _call(url, token, "GET", f"/api/campaigns/{campaign_id}")
+    p = state["progress"]
+    if as_json:
+        typer.echo(json.dumps({k: state[k] for k in ("campaign_id", "name", "status")}
+                              | {"progress": p}))
+    else:
+        typer.echo(f"campaign {campaign_id} ({state['name']}) {state['status']}: "
+                   f"{p['done']}/{p['total']} runs done, {p['failed']} failed; "
+                   f"{_progress_info(p)}")
+
+
+def _progress_info(p: dict[str, Any]) -> str:
+    rate = "-" if p["evaluations_per_s"] is None else f"{p['evaluations_per_s']:.0f}"
+    eta = "-" if p["eta_s"] is None else f"{p['eta_s'] / 60:.1f} min"
+    return f"{p['running']} running, {rate} evaluations/s, ETA {eta}"
+
+
+@campaign_app.command("fetch")
+def campaign_fetch(
+    campaign_id: Annotated[str, typer.Argument(help="the id `campaign submit` printed")],
+    out: Annotated[Path, typer.Option("--out", help="the report directory to write")],
+    url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
+) -> None:
+    """Write a service campaign's report here (its finished trials so far), as `campaign
+    run --local` does; `campaign report` reads the directory again later."""
+    from common.campaign import CampaignConfig, write_campaign_report
+
+    state = _call(url, token, "GET", f"/api/campaigns/{campaign_id}")
+    rows = _call(url, token, "GET", f"/api/campaigns/{campaign_id}/runs")
+    written = write_campaign_report(CampaignConfig.model_validate(state["config"]), rows, out)
+    typer.echo(f"{len(rows)} trials; report: {written['report.html']}")
 
 
 def register(app: typer.Typer, bench: typer.Typer) -> None:

@@ -77,14 +77,15 @@ def _progress(coordinator: Any, stop: threading.Event) -> None:
         coordinator.unsubscribe(events)
 
 
-def _start_api(coordinator: Any, host: str | None, port: int | None, log_level: str) -> Any:
+def _start_api(coordinator: Any, campaigns: Any, host: str | None, port: int | None,
+               log_level: str) -> Any:
     """Serve the REST API in this process. An explicit --port/$PLUMEFORGE_PORT that cannot be
     bound is an error; the default port in use only costs a warning (the runs go on)."""
     from services.api import ApiServer, Settings, create_app
 
     given = {k: v for k, v in {"host": host, "port": port}.items() if v is not None}
     settings = Settings(**given)  # type: ignore[arg-type]
-    server = ApiServer(create_app(settings, coordinator), settings.host, settings.port,
+    server = ApiServer(create_app(settings, coordinator, campaigns), settings.host, settings.port,
                        "warning" if log_level.upper() != "DEBUG" else "debug")
     try:
         server.start()
@@ -145,6 +146,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         unless --no-api."""
         from common.config import ConfigError, load_experiment
         from common.wire import Keys
+        from services.api import Settings
+        from services.campaigns import CampaignManager
         from services.coordinator import Coordinator, ZenohTransport
         from services.store import open_store
         from workers import start_worker_processes
@@ -161,8 +164,10 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         coordinator = Coordinator(store, transport, max_attempts=max_attempts)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
+        campaigns = CampaignManager(coordinator, Settings().campaign_concurrency)
+        campaigns.start()  # every campaign left running goes on
         endpoint = router or zenoh_endpoint
-        api = None if no_api else _start_api(coordinator, host, port, log_level)
+        api = None if no_api else _start_api(coordinator, campaigns, host, port, log_level)
         procs = start_worker_processes(endpoint, workers, prefix, log_level) if workers else []
         typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
@@ -173,7 +178,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         signal.signal(signal.SIGINT, lambda *a: done.set())
         try:
             while not done.wait(0.5):
-                if exit_when_done and not coordinator.busy():
+                if exit_when_done and not coordinator.busy() and not campaigns.busy():
                     break
         finally:
             for p in procs:
@@ -189,6 +194,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                     typer.echo(describe_run(store, summary))
             if api is not None:
                 api.stop()
+            campaigns.close()
             coordinator.close()
 
     @bench.command("service")

@@ -12,16 +12,19 @@ from fastapi.middleware.gzip import GZipMiddleware
 from fastapi.staticfiles import StaticFiles
 
 from services.api._auth import install_security
+from services.api._campaigns import CampaignService
 from services.api._catalog import Catalog
 from services.api._errors import install_error_handlers
 from services.api._events import EventHub
 from services.api._limits import BodyLimit
 from services.api._openapi import operation_id
+from services.api._routes_campaigns import router as campaigns_router
 from services.api._routes_misc import router as misc_router
 from services.api._routes_runs import router as runs_router
 from services.api._service import RunService
 from services.api._settings import Settings
 from services.api._validations import ValidationService
+from services.campaigns import CampaignManager
 from services.coordinator import Coordinator
 
 __all__ = ["DASHBOARD_DIR", "create_app"]
@@ -29,20 +32,29 @@ __all__ = ["DASHBOARD_DIR", "create_app"]
 DASHBOARD_DIR = Path(__file__).parent / "dashboard"  # the static dashboard, served at /
 
 
-def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
-    """The REST API over `coordinator` (which lives in this process and owns the store)."""
+def create_app(settings: Settings, coordinator: Coordinator,
+               campaigns: CampaignManager | None = None) -> FastAPI:
+    """The REST API over `coordinator` (which lives in this process and owns the store).
+
+    `campaigns` follows the campaigns (`plumeforge up` makes and starts one, so they go on
+    without the API too); without it the app makes one and starts it with the app.
+    """
     runs = RunService(coordinator, settings.max_run_evaluations)
     validations = ValidationService(runs, settings.validation_threads)
+    manager = campaigns or CampaignManager(coordinator, settings.campaign_concurrency)
     hub = EventHub(coordinator)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         hub.start()
+        manager.start()
         try:
             yield
         finally:
             hub.close()
             validations.close()
+            if campaigns is None:
+                manager.close()
 
     app = FastAPI(title="plumeforge", version="1",
                   description="Runs, results, workers and events of a plumeforge coordinator.",
@@ -52,6 +64,7 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     app.state.coordinator = coordinator
     app.state.runs = runs
     app.state.validations = validations
+    app.state.campaigns = CampaignService(runs, manager, settings.max_campaign_runs)
     app.state.catalog = Catalog(coordinator)
     app.state.events = hub
     app.state.started_at = time.time()
@@ -61,6 +74,7 @@ def create_app(settings: Settings, coordinator: Coordinator) -> FastAPI:
     app.add_middleware(GZipMiddleware, minimum_size=4096)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)  # outermost: first
     app.include_router(runs_router)
+    app.include_router(campaigns_router)
     app.include_router(misc_router)
     # every path no API route takes is a dashboard file; an API path asked with another
     # method is the route's 405 (a catch-all mount would take it as a file instead)

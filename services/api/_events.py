@@ -33,7 +33,8 @@ from services.coordinator import Coordinator
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
-STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left")
+STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left", "campaign_trial",
+                  "campaign_status")
 Event = tuple[int, str, dict[str, Any]]
 
 

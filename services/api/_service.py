@@ -51,11 +51,15 @@ class RunService:
     def create_run(self, exp: ExperimentConfig, name: str | None = None) -> RunRecord:
         """Start `exp` (validated by the route) if it fits the budget, the bundled configs
         and the engine."""
+        self.check(exp)
+        plain = ExperimentConfig.model_validate(exp.model_dump())  # not the API's subclass
+        return self.store.get_run(self.coordinator.submit(plain, name=name))
+
+    def check(self, exp: ExperimentConfig) -> None:
+        """InvalidError unless `exp` fits the budget, the bundled configs and the engine."""
         self._check_budget(exp)
         self._check_scenario(exp)
         self._check_engine(exp)
-        plain = ExperimentConfig.model_validate(exp.model_dump())  # not the API's subclass
-        return self.store.get_run(self.coordinator.submit(plain, name=name))
 
     def _check_budget(self, exp: ExperimentConfig) -> None:
         sizes = {"population": exp.population, "generations": exp.generations,

@@ -6,10 +6,14 @@ opens a store for writing (see docs/service.md, "One writer").
 """
 
 from services.store._interface import (
+    CAMPAIGN_STATUSES,
     FINISHED_STATUSES,
     JOB_STATES,
     RUN_STATUSES,
     TRAJECTORY_KINDS,
+    CampaignRecord,
+    CampaignRunRecord,
+    CampaignStatus,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -28,10 +32,14 @@ from services.store._open import open_store, store_url
 from services.store._sqlalchemy import SQLAlchemyStore
 
 __all__ = [
+    "CAMPAIGN_STATUSES",
     "FINISHED_STATUSES",
     "JOB_STATES",
     "RUN_STATUSES",
     "TRAJECTORY_KINDS",
+    "CampaignRecord",
+    "CampaignRunRecord",
+    "CampaignStatus",
     "GenerationRecord",
     "IndividualRecord",
     "JobRecord",

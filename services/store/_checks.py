@@ -7,9 +7,12 @@ from collections.abc import Callable, Iterable
 from typing import TypeVar
 
 from services.store._interface import (
+    CAMPAIGN_STATUSES,
     JOB_STATES,
     RUN_STATUSES,
     TRAJECTORY_KINDS,
+    CampaignRunRecord,
+    CampaignStatus,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -18,12 +21,12 @@ from services.store._interface import (
     TrajectoryRecord,
 )
 
-__all__ = ["check_generation_batch", "check_jobs", "check_status", "check_trajectories",
-           "last_by_key", "run_best", "wrong_generation"]
+__all__ = ["check_campaign_run", "check_campaign_status", "check_generation_batch",
+           "check_jobs", "check_status", "check_trajectories", "last_by_key",
+           "run_best", "run_in_a_campaign", "slot_taken", "wrong_generation"]
 
 K = TypeVar("K")
 V = TypeVar("V")
-
 
 
 def check_status(status: str) -> RunStatus:
@@ -31,6 +34,33 @@ def check_status(status: str) -> RunStatus:
     if status not in RUN_STATUSES:
         raise StoreError(f"run status {status!r} is not one of {', '.join(RUN_STATUSES)}")
     return status
+
+
+def check_campaign_status(status: str) -> CampaignStatus:
+    """The status itself, or StoreError naming the allowed ones."""
+    if status not in CAMPAIGN_STATUSES:
+        raise StoreError(f"campaign status {status!r} is not one of "
+                         f"{', '.join(CAMPAIGN_STATUSES)}")
+    return status
+
+
+def check_campaign_run(record: CampaignRunRecord) -> None:
+    """A campaign link names a cell index and a trial number, both from 0."""
+    if record.cell < 0 or record.trial < 0:
+        raise StoreError(f"campaign {record.campaign_id}: cell {record.cell} trial "
+                         f"{record.trial} of run {record.run_id}: cell and trial start at 0")
+
+
+def slot_taken(record: CampaignRunRecord, run_id: str) -> StoreError:
+    """The error for a (campaign, cell, trial) that already has its run."""
+    return StoreError(f"campaign {record.campaign_id}: cell {record.cell} trial "
+                      f"{record.trial} already has run {run_id}")
+
+
+def run_in_a_campaign(run_id: str, link: CampaignRunRecord) -> StoreError:
+    """The error for a run that is already some campaign's (cell, trial)."""
+    return StoreError(f"run {run_id} already belongs to campaign {link.campaign_id} "
+                      f"(cell {link.cell} trial {link.trial})")
 
 
 def check_trajectories(trajectories: Iterable[TrajectoryRecord]) -> None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 from services.store._interface import (
+    CampaignRecord,
+    CampaignRunRecord,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -14,6 +16,8 @@ from services.store._interface import (
     WorkerRecord,
 )
 from services.store._models import (
+    CampaignRow,
+    CampaignRunRow,
     GenerationRow,
     IndividualRow,
     JobRow,
@@ -24,8 +28,9 @@ from services.store._models import (
 )
 
 __all__ = [
-    "generation_of", "generation_row", "individual_of", "individual_row", "job_of", "job_row",
-    "run_of", "run_row", "trajectory_of", "trajectory_row", "validation_of", "validation_row",
+    "campaign_of", "campaign_row", "campaign_run_of", "campaign_run_row", "generation_of",
+    "generation_row", "individual_of", "individual_row", "job_of", "job_row", "run_of",
+    "run_row", "trajectory_of", "trajectory_row", "validation_of", "validation_row",
     "worker_of", "worker_row",
 ]
 
@@ -110,3 +115,23 @@ def validation_row(v: ValidationRecord) -> dict[str, Any]:
 def validation_of(row: ValidationRow) -> ValidationRecord:
     return ValidationRecord(run_id=row.run_id, generation=row.generation, summary=row.summary,
                             created_at=row.created_at)
+
+
+def campaign_row(c: CampaignRecord) -> dict[str, Any]:
+    return _fields(c)
+
+
+def campaign_of(row: CampaignRow) -> CampaignRecord:
+    return CampaignRecord(campaign_id=row.campaign_id, name=row.name, config=row.config,
+                          status=row.status,  # type: ignore[arg-type]
+                          created_at=row.created_at, updated_at=row.updated_at,
+                          message=row.message)
+
+
+def campaign_run_row(r: CampaignRunRecord) -> dict[str, Any]:
+    return _fields(r)
+
+
+def campaign_run_of(row: CampaignRunRow) -> CampaignRunRecord:
+    return CampaignRunRecord(campaign_id=row.campaign_id, cell=row.cell, trial=row.trial,
+                             run_id=row.run_id)

@@ -17,10 +17,14 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
 __all__ = [
+    "CAMPAIGN_STATUSES",
     "FINISHED_STATUSES",
     "JOB_STATES",
     "RUN_STATUSES",
     "TRAJECTORY_KINDS",
+    "CampaignRecord",
+    "CampaignRunRecord",
+    "CampaignStatus",
     "GenerationRecord",
     "IndividualRecord",
     "JobRecord",
@@ -42,6 +46,8 @@ JobState = Literal["queued", "running", "done", "requeued", "cancelled"]
 JOB_STATES: tuple[JobState, ...] = get_args(JobState)
 TrajectoryKind = Literal["best", "validation"]
 TRAJECTORY_KINDS: tuple[TrajectoryKind, ...] = get_args(TrajectoryKind)
+CampaignStatus = Literal["running", "finished", "cancelled"]
+CAMPAIGN_STATUSES: tuple[CampaignStatus, ...] = get_args(CampaignStatus)
 
 
 class StoreError(RuntimeError):
@@ -131,6 +137,25 @@ class ValidationRecord:
     created_at: float
 
 
+@dataclass(frozen=True)
+class CampaignRecord:
+    campaign_id: str
+    name: str
+    config: dict[str, Any]  # the CampaignConfig as JSON (its base experiment written out)
+    status: CampaignStatus
+    created_at: float  # unix seconds
+    updated_at: float
+    message: str = ""  # e.g. why it was cancelled
+
+
+@dataclass(frozen=True)
+class CampaignRunRecord:
+    campaign_id: str
+    cell: int  # the cell's index in the campaign's cells()
+    trial: int  # trial s uses seed first_seed + s
+    run_id: str
+
+
 class Store(abc.ABC):
     """Everything the coordinator persists. Methods raise StoreError on misuse."""
 
@@ -154,7 +179,8 @@ class Store(abc.ABC):
     @abc.abstractmethod
     def delete_run(self, run_id: str) -> None:
         """Remove a run and everything of it (generations, individuals, trajectories,
-        validations, jobs) in one transaction; StoreError if unknown. Workers stay."""
+        validations, jobs, its campaign link) in one transaction; StoreError if unknown.
+        Workers stay, and so does its campaign, whose (cell, trial) is free again."""
 
     # generations ------------------------------------------------------------------
     @abc.abstractmethod
@@ -197,6 +223,49 @@ class Store(abc.ABC):
     @abc.abstractmethod
     def list_validations(self, run_id: str) -> list[ValidationRecord]:
         """A run's validations, by generation."""
+
+    # campaigns --------------------------------------------------------------------
+    @abc.abstractmethod
+    def create_campaign(self, campaign: CampaignRecord) -> None:
+        """Insert a new campaign (StoreError if the campaign_id exists)."""
+
+    @abc.abstractmethod
+    def get_campaign(self, campaign_id: str) -> CampaignRecord:
+        """The campaign (StoreError if unknown)."""
+
+    @abc.abstractmethod
+    def list_campaigns(self, status: CampaignStatus | None = None) -> list[CampaignRecord]:
+        """All campaigns (optionally of one status), oldest first."""
+
+    @abc.abstractmethod
+    def set_campaign_status(self, campaign_id: str, status: CampaignStatus,
+                            message: str = "") -> None:
+        """Change a campaign's status (and message); updates updated_at. StoreError if
+        the campaign is unknown or the status is not one of CAMPAIGN_STATUSES."""
+
+    @abc.abstractmethod
+    def add_campaign_run(self, record: CampaignRunRecord) -> None:
+        """Record that a run is the (cell, trial) of a campaign.
+
+        StoreError, and nothing written, if the campaign or the run is unknown,
+        if that (campaign, cell, trial) already has a run, or if the run
+        already belongs to a campaign (this one or another). The checks and
+        the insert are one transaction.
+        """
+
+    @abc.abstractmethod
+    def list_campaign_runs(self, campaign_id: str) -> list[CampaignRunRecord]:
+        """A campaign's runs, by (trial, cell): the order they are submitted in
+        (StoreError if the campaign is unknown)."""
+
+    @abc.abstractmethod
+    def campaign_of_run(self, run_id: str) -> CampaignRunRecord | None:
+        """The campaign link of a run (None: in no campaign, or no such run)."""
+
+    @abc.abstractmethod
+    def delete_campaign(self, campaign_id: str) -> None:
+        """Remove a campaign and its run links in one transaction; the runs themselves
+        stay, in no campaign. StoreError if unknown."""
 
     # jobs and workers (observability) ---------------------------------------------
     @abc.abstractmethod

@@ -3,7 +3,7 @@
 Everything is copied on the way in and out, so a caller mutating a payload
 or metrics list after a commit (or after a read) cannot change what is
 stored, exactly as with a database. The JSON fields (payload, metrics,
-experiment, extra, summary, meta, indices) are copied through a JSON round
+experiment, config, extra, summary, meta, indices) are copied through a JSON round
 trip: it is 5-10x faster than copy.deepcopy, and it gives what the SQL store
 gives (tuples come back as lists, a non-JSON value is refused on write).
 The other fields are immutable (str, int, float, bytes, shape tuple).
@@ -18,14 +18,21 @@ import time
 from typing import Any, TypeVar
 
 from services.store._checks import (
+    check_campaign_run,
+    check_campaign_status,
     check_generation_batch,
     check_jobs,
     check_status,
     check_trajectories,
     run_best,
+    run_in_a_campaign,
+    slot_taken,
     wrong_generation,
 )
 from services.store._interface import (
+    CampaignRecord,
+    CampaignRunRecord,
+    CampaignStatus,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -42,6 +49,7 @@ __all__ = ["MemoryStore"]
 
 T = TypeVar("T")
 _TrajectoryKey = tuple[str, int, str, int]
+_SlotKey = tuple[str, int, int]  # (campaign_id, cell, trial)
 
 
 def _json(value: Any) -> Any:
@@ -82,12 +90,21 @@ class MemoryStore(Store):
         self._validations: dict[tuple[str, int], ValidationRecord] = {}
         self._jobs: dict[str, JobRecord] = {}
         self._workers: dict[str, WorkerRecord] = {}
+        self._campaigns: dict[str, CampaignRecord] = {}
+        self._campaign_runs: dict[_SlotKey, CampaignRunRecord] = {}
+        self._campaign_of: dict[str, _SlotKey] = {}  # run_id -> its slot
 
     def _run(self, run_id: str) -> RunRecord:
         try:
             return self._runs[run_id]
         except KeyError:
             raise StoreError(f"unknown run {run_id}") from None
+
+    def _campaign(self, campaign_id: str) -> CampaignRecord:
+        try:
+            return self._campaigns[campaign_id]
+        except KeyError:
+            raise StoreError(f"unknown campaign {campaign_id}") from None
 
     # runs ---------------------------------------------------------------------------
     def create_run(self, run: RunRecord) -> None:
@@ -129,6 +146,9 @@ class MemoryStore(Store):
                 del self._validations[vkey]
             for job_id in [j for j, rec in self._jobs.items() if rec.run_id == run_id]:
                 del self._jobs[job_id]
+            slot = self._campaign_of.pop(run_id, None)
+            if slot is not None:
+                del self._campaign_runs[slot]
 
     # generations ------------------------------------------------------------------
     def commit_generation(self, generation: GenerationRecord,
@@ -191,6 +211,65 @@ class MemoryStore(Store):
     def list_validations(self, run_id: str) -> list[ValidationRecord]:
         with self._lock:
             return _copy([v for (r, _), v in sorted(self._validations.items()) if r == run_id])
+
+    # campaigns --------------------------------------------------------------------
+    def create_campaign(self, campaign: CampaignRecord) -> None:
+        check_campaign_status(campaign.status)
+        with self._lock:
+            if campaign.campaign_id in self._campaigns:
+                raise StoreError(f"campaign {campaign.campaign_id} exists")
+            self._campaigns[campaign.campaign_id] = _copy(campaign)
+
+    def get_campaign(self, campaign_id: str) -> CampaignRecord:
+        with self._lock:
+            return _copy(self._campaign(campaign_id))
+
+    def list_campaigns(self, status: CampaignStatus | None = None) -> list[CampaignRecord]:
+        if status is not None:
+            check_campaign_status(status)
+        with self._lock:
+            found = [c for c in self._campaigns.values() if status is None or c.status == status]
+            return _copy(sorted(found, key=lambda c: (c.created_at, c.campaign_id)))
+
+    def set_campaign_status(self, campaign_id: str, status: CampaignStatus,
+                            message: str = "") -> None:
+        check_campaign_status(status)
+        with self._lock:
+            campaign = self._campaign(campaign_id)
+            self._campaigns[campaign_id] = dataclasses.replace(
+                campaign, status=status, message=message, updated_at=time.time())
+
+    def add_campaign_run(self, record: CampaignRunRecord) -> None:
+        check_campaign_run(record)
+        slot = (record.campaign_id, record.cell, record.trial)
+        with self._lock:  # every check before the write, under the lock
+            self._campaign(record.campaign_id)
+            self._run(record.run_id)
+            if slot in self._campaign_runs:
+                raise slot_taken(record, self._campaign_runs[slot].run_id)
+            if record.run_id in self._campaign_of:
+                raise run_in_a_campaign(record.run_id,
+                                        self._campaign_runs[self._campaign_of[record.run_id]])
+            self._campaign_runs[slot] = _copy(record)
+            self._campaign_of[record.run_id] = slot
+
+    def list_campaign_runs(self, campaign_id: str) -> list[CampaignRunRecord]:
+        with self._lock:
+            self._campaign(campaign_id)
+            found = [r for (c, _, _), r in self._campaign_runs.items() if c == campaign_id]
+            return _copy(sorted(found, key=lambda r: (r.trial, r.cell)))
+
+    def campaign_of_run(self, run_id: str) -> CampaignRunRecord | None:
+        with self._lock:
+            slot = self._campaign_of.get(run_id)
+            return None if slot is None else _copy(self._campaign_runs[slot])
+
+    def delete_campaign(self, campaign_id: str) -> None:
+        with self._lock:
+            self._campaign(campaign_id)
+            del self._campaigns[campaign_id]
+            for slot in [k for k in self._campaign_runs if k[0] == campaign_id]:
+                del self._campaign_of[self._campaign_runs.pop(slot).run_id]
 
     # jobs and workers -------------------------------------------------------------
     def upsert_jobs(self, jobs: list[JobRecord]) -> None:

@@ -2,10 +2,10 @@
 
 One row class per record of :mod:`services.store._interface`. Composite
 primary keys follow how the coordinator reads: a run's generations by number,
-a generation's individuals by ask index. JSON columns hold what the
-coordinator never queries inside (genomes, metrics, experiment configs);
-binary columns hold what must come back byte for byte (engine state,
-zlib-compressed trajectories).
+a generation's individuals by ask index, a campaign's runs by (cell, trial).
+JSON columns hold what the coordinator never queries inside (genomes,
+metrics, experiment and campaign configs); binary columns hold what must
+come back byte for byte (engine state, zlib-compressed trajectories).
 
 Changing anything here needs a new revision in migrations/versions/ (a test
 compares the migrated schema with these models).
@@ -34,6 +34,8 @@ from sqlalchemy.types import TypeDecorator
 
 __all__ = [
     "Base",
+    "CampaignRow",
+    "CampaignRunRow",
     "GenerationRow",
     "IndividualRow",
     "JobRow",
@@ -177,3 +179,27 @@ class ValidationRow(Base):
     generation: Mapped[int] = mapped_column(Integer, primary_key=True)
     summary: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[float] = mapped_column(Double)
+
+
+class CampaignRow(Base):
+    __tablename__ = "campaigns"
+
+    campaign_id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    config: Mapped[dict[str, Any]] = mapped_column(JSON)
+    status: Mapped[str] = mapped_column(String(16), index=True)
+    created_at: Mapped[float] = mapped_column(Double, index=True)
+    updated_at: Mapped[float] = mapped_column(Double)
+    message: Mapped[str] = mapped_column(Text)
+
+
+class CampaignRunRow(Base):
+    """Which run is which (cell, trial) of a campaign: one run per slot, one slot per run."""
+
+    __tablename__ = "campaign_runs"
+
+    campaign_id: Mapped[str] = mapped_column(
+        String(64), ForeignKey("campaigns.campaign_id", ondelete="CASCADE"), primary_key=True)
+    cell: Mapped[int] = mapped_column(Integer, primary_key=True)
+    trial: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[str] = mapped_column(String(64), _run_fk(), unique=True)

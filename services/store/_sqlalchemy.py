@@ -32,15 +32,22 @@ from sqlalchemy.orm import Session, sessionmaker
 from services.store import _convert as cv
 from services.store import _json
 from services.store._checks import (
+    check_campaign_run,
+    check_campaign_status,
     check_generation_batch,
     check_jobs,
     check_status,
     check_trajectories,
     last_by_key,
     run_best,
+    run_in_a_campaign,
+    slot_taken,
     wrong_generation,
 )
 from services.store._interface import (
+    CampaignRecord,
+    CampaignRunRecord,
+    CampaignStatus,
     GenerationRecord,
     IndividualRecord,
     JobRecord,
@@ -54,6 +61,8 @@ from services.store._interface import (
 )
 from services.store._migrate import upgrade_to_head
 from services.store._models import (
+    CampaignRow,
+    CampaignRunRow,
     GenerationRow,
     IndividualRow,
     JobRow,
@@ -116,6 +125,10 @@ class SQLAlchemyStore(Store):
         if missing:
             raise StoreError(f"unknown run {', '.join(missing)}")
 
+    def _require_campaign(self, session: Session, campaign_id: str) -> None:
+        if session.get(CampaignRow, campaign_id) is None:
+            raise StoreError(f"unknown campaign {campaign_id}")
+
     # runs ---------------------------------------------------------------------------
     def create_run(self, run: RunRecord) -> None:
         check_status(run.status)
@@ -152,7 +165,8 @@ class SQLAlchemyStore(Store):
             if s.get(RunRow, run_id) is None:
                 raise StoreError(f"unknown run {run_id}")
             # explicit, child tables first: no reliance on ON DELETE CASCADE being enforced
-            for row in (IndividualRow, GenerationRow, TrajectoryRow, ValidationRow, JobRow):
+            for row in (IndividualRow, GenerationRow, TrajectoryRow, ValidationRow, JobRow,
+                        CampaignRunRow):
                 s.execute(delete(row).where(row.run_id == run_id)
                           .execution_options(synchronize_session=False))
             s.execute(delete(RunRow).where(RunRow.run_id == run_id)
@@ -252,6 +266,79 @@ class SQLAlchemyStore(Store):
              .order_by(ValidationRow.generation))
         with self._read() as s:
             return [cv.validation_of(r) for r in s.scalars(q)]
+
+    # campaigns --------------------------------------------------------------------
+    def create_campaign(self, campaign: CampaignRecord) -> None:
+        check_campaign_status(campaign.status)
+        with self._write() as s:
+            if s.get(CampaignRow, campaign.campaign_id) is not None:
+                raise StoreError(f"campaign {campaign.campaign_id} exists")
+            s.execute(insert(CampaignRow), [cv.campaign_row(campaign)])
+
+    def get_campaign(self, campaign_id: str) -> CampaignRecord:
+        with self._read() as s:
+            row = s.get(CampaignRow, campaign_id)
+            if row is None:
+                raise StoreError(f"unknown campaign {campaign_id}")
+            return cv.campaign_of(row)
+
+    def list_campaigns(self, status: CampaignStatus | None = None) -> list[CampaignRecord]:
+        q = select(CampaignRow).order_by(CampaignRow.created_at, CampaignRow.campaign_id)
+        if status is not None:
+            q = q.where(CampaignRow.status == check_campaign_status(status))
+        with self._read() as s:
+            return [cv.campaign_of(r) for r in s.scalars(q)]
+
+    def set_campaign_status(self, campaign_id: str, status: CampaignStatus,
+                            message: str = "") -> None:
+        check_campaign_status(status)
+        with self._write() as s:
+            res = s.execute(update(CampaignRow).where(CampaignRow.campaign_id == campaign_id)
+                            .values(status=status, message=message, updated_at=time.time())
+                            .execution_options(synchronize_session=False))
+            if cast(CursorResult[Any], res).rowcount != 1:
+                raise StoreError(f"unknown campaign {campaign_id}")
+
+    def add_campaign_run(self, record: CampaignRunRecord) -> None:
+        """The checks and the INSERT in one write transaction, under the write lock.
+
+        The primary key (campaign_id, cell, trial) and the unique run_id refuse
+        what the checks could not see (another process writing the same
+        database): then "rejected by the database", and nothing is written.
+        """
+        check_campaign_run(record)
+        with self._write() as s:
+            self._require_campaign(s, record.campaign_id)
+            self._require_runs(s, {record.run_id})
+            taken = s.get(CampaignRunRow, (record.campaign_id, record.cell, record.trial))
+            if taken is not None:
+                raise slot_taken(record, taken.run_id)
+            link = s.scalar(select(CampaignRunRow)
+                            .where(CampaignRunRow.run_id == record.run_id))
+            if link is not None:
+                raise run_in_a_campaign(record.run_id, cv.campaign_run_of(link))
+            s.execute(insert(CampaignRunRow), [cv.campaign_run_row(record)])
+
+    def list_campaign_runs(self, campaign_id: str) -> list[CampaignRunRecord]:
+        q = (select(CampaignRunRow).where(CampaignRunRow.campaign_id == campaign_id)
+             .order_by(CampaignRunRow.trial, CampaignRunRow.cell))
+        with self._read() as s:
+            self._require_campaign(s, campaign_id)
+            return [cv.campaign_run_of(r) for r in s.scalars(q)]
+
+    def campaign_of_run(self, run_id: str) -> CampaignRunRecord | None:
+        with self._read() as s:
+            row = s.scalar(select(CampaignRunRow).where(CampaignRunRow.run_id == run_id))
+            return None if row is None else cv.campaign_run_of(row)
+
+    def delete_campaign(self, campaign_id: str) -> None:
+        with self._write() as s:
+            self._require_campaign(s, campaign_id)
+            # the links explicitly, as delete_run does; the runs stay
+            s.execute(delete(CampaignRunRow).where(CampaignRunRow.campaign_id == campaign_id)
+                      .execution_options(synchronize_session=False))
+            s.execute(delete(CampaignRow).where(CampaignRow.campaign_id == campaign_id)
+                      .execution_options(synchronize_session=False))
 
     # jobs and workers -------------------------------------------------------------
     def upsert_jobs(self, jobs: list[JobRecord]) -> None:

@@ -88,7 +88,7 @@ def test_405_lists_the_methods_the_schema_lists(client: httpx.Client) -> None:
         declared = {m.upper() for m in item if m in HTTP_METHODS}
         url = path.replace("{kind}", "best").format_map({"run_id": "r", "generation": 0,
                                                         "index": 0, "validation_id": "v",
-                                                        "name": "stable"})
+                                                        "name": "stable", "campaign_id": "c"})
         for method in sorted({"PUT", "PATCH", "OPTIONS", "GET", "POST", "DELETE"} - declared):
             r = client.request(method, url)
             assert r.status_code == 405, (method, path, r.status_code)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from services.store import (
+    CampaignRecord,
     GenerationRecord,
     IndividualRecord,
     RunRecord,
@@ -29,6 +30,28 @@ def run(run_id: str = "r1", created_at: float = 100.0, status: str = "queued") -
                                  "robots": [1, 2, None], "nested": {"a": [[1.5, None]]}},
                      seed=12345, status=status,  # type: ignore[arg-type]
                      created_at=created_at, updated_at=created_at)
+
+
+def campaign(campaign_id: str = "c1", created_at: float = 50.0,
+             status: str = "running") -> CampaignRecord:
+    """A campaign whose config has the shape of a CampaignConfig with its base written
+    out: nested mappings, lists of mixed values, edge floats, a None."""
+    return CampaignRecord(
+        campaign_id=campaign_id, name=f"campaign {campaign_id}",
+        config={"name": campaign_id, "description": "G1 vs SGP \u2028 \"é\"",
+                "base": {"algorithm": "gsyngp", "population": 4, "robots": [1, 2, None],
+                         "nested": {"a": [[1.5, None]]}},
+                "set": {"population": 60, "generations": 8, "validation_instances": 10},
+                "factors": {"approach": {"G": {"method": "gp"},
+                                         "GPI": {"method": "gpi", "infotaxis": {
+                                             "params_file": "ei_{environment}_{start}"}}},
+                            "environment": ["stable", "meandering"]},
+                "trials": 3, "first_seed": 2**40, "alpha": 0.05, "normality": "ks",
+                "compare": [{"factor": "approach", "within": ["environment"],
+                             "metrics": ["success_rate"]}],
+                "floats": [1 / 3, 5e-324, 1.7976931348623157e308, -2.5, 1e-300]},
+        status=status,  # type: ignore[arg-type]
+        created_at=created_at, updated_at=created_at)
 
 
 def generation(run_id: str, g: int, best: float | None = None) -> GenerationRecord:

@@ -18,7 +18,10 @@ import numpy as np
 import pytest
 import sqlalchemy as sa
 
+from common.campaign import load_campaign, parse_campaign
 from services.store import (
+    CampaignRecord,
+    CampaignRunRecord,
     JobRecord,
     MemoryStore,
     SQLAlchemyStore,
@@ -402,3 +405,249 @@ def test_delete_run_removes_it_and_only_it(store: Store) -> None:
         store.delete_run("r1")
     store.create_run(rec.run("r1"))  # the id is free again, with a fresh history
     rec.commit(store, "r1", 0)
+
+
+# campaigns --------------------------------------------------------------------------
+def _runs(store: Store, *run_ids: str) -> None:
+    for k, run_id in enumerate(run_ids):
+        store.create_run(rec.run(run_id, created_at=100.0 + k))
+
+
+def _links(store: Store, campaign_id: str) -> list[tuple[int, int, str]]:
+    return [(r.cell, r.trial, r.run_id) for r in store.list_campaign_runs(campaign_id)]
+
+
+def test_campaign_round_trip(store: Store) -> None:
+    made = rec.campaign("c1", created_at=1.7e9 + 1 / 3)
+    store.create_campaign(made)
+    got = store.get_campaign("c1")
+    assert got == made and store.list_campaigns() == [made]
+    assert (got.status, got.message, got.updated_at) == ("running", "", 1.7e9 + 1 / 3)
+    assert _bits(got.created_at) == _bits(1.7e9 + 1 / 3)
+    assert got.config["factors"]["approach"]["GPI"] == {
+        "method": "gpi", "infotaxis": {"params_file": "ei_{environment}_{start}"}}
+    assert got.config["base"]["nested"] == {"a": [[1.5, None]]}
+    assert got.config["first_seed"] == 2**40 and got.config["description"].endswith('"é"')
+    assert [_bits(x) for x in got.config["floats"]] == [
+        _bits(x) for x in (1 / 3, 5e-324, 1.7976931348623157e308, -2.5, 1e-300)]
+    assert store.list_campaign_runs("c1") == []
+
+
+def test_a_real_campaign_config_round_trips(store: Store) -> None:
+    """configs/campaigns/smoke.yaml with its base written out, as campaign.json holds it."""
+    smoke = load_campaign("smoke")
+    frozen = smoke.model_copy(update={"base": smoke.base_experiment().model_dump(mode="json")})
+    config = frozen.model_dump(mode="json")
+    store.create_campaign(CampaignRecord("smoke-1", smoke.name, config, "running", 5.0, 5.0))
+    back = parse_campaign(store.get_campaign("smoke-1").config)
+    assert back == frozen and store.get_campaign("smoke-1").config == config
+    assert [c.experiment for c in back.cells()] == [c.experiment for c in smoke.cells()]
+    assert len(back.cells()) == 2 and back.trials == 5
+
+
+def test_duplicate_and_unknown_campaigns_raise(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    with pytest.raises(StoreError, match="campaign c1 exists"):
+        store.create_campaign(rec.campaign("c1", created_at=5.0))
+    assert store.get_campaign("c1").created_at == 50.0
+    with pytest.raises(StoreError, match="unknown campaign nope"):
+        store.get_campaign("nope")
+    with pytest.raises(StoreError, match="campaign status 'paused' is not one of "
+                                         "running, finished, cancelled"):
+        store.create_campaign(rec.campaign("c2", status="paused"))  # a run status only
+    with pytest.raises(StoreError, match="campaign status 'bogus'"):
+        store.list_campaigns("bogus")  # type: ignore[arg-type]
+    assert [c.campaign_id for c in store.list_campaigns()] == ["c1"]
+
+
+def test_list_campaigns_oldest_first_and_by_status(store: Store) -> None:
+    for campaign_id, t in (("b", 300.0), ("a", 100.0), ("c", 200.0), ("a2", 100.0)):
+        store.create_campaign(rec.campaign(campaign_id, created_at=t))
+    store.set_campaign_status("c", "finished")
+    store.set_campaign_status("b", "cancelled", "user")
+    assert [c.campaign_id for c in store.list_campaigns()] == ["a", "a2", "c", "b"]
+    assert [c.campaign_id for c in store.list_campaigns("running")] == ["a", "a2"]
+    assert [c.campaign_id for c in store.list_campaigns("finished")] == ["c"]
+    assert [c.campaign_id for c in store.list_campaigns("cancelled")] == ["b"]
+    store.set_campaign_status("a", "finished")
+    store.set_campaign_status("a2", "finished")
+    assert store.list_campaigns("running") == []
+
+
+def test_set_campaign_status(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    before = time.time()
+    store.set_campaign_status("c1", "cancelled", "stopped by the user")
+    got = store.get_campaign("c1")
+    assert (got.status, got.message) == ("cancelled", "stopped by the user")
+    assert got.updated_at >= before and got.created_at == 50.0
+    assert got.config == rec.campaign("c1").config and got.name == "campaign c1"
+    store.set_campaign_status("c1", "running")
+    assert (store.get_campaign("c1").status, store.get_campaign("c1").message) == ("running", "")
+    with pytest.raises(StoreError, match="unknown campaign nope"):
+        store.set_campaign_status("nope", "finished")
+    with pytest.raises(StoreError, match="campaign status 'failed' is not one of"):
+        store.set_campaign_status("c1", "failed")  # type: ignore[arg-type]
+    assert store.get_campaign("c1").status == "running"
+
+
+def test_campaign_runs_by_trial_then_cell(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    store.create_campaign(rec.campaign("c2", created_at=60.0))
+    cells, trials = 3, 2
+    run_ids = [f"r-c{c}-s{t}" for c in range(cells) for t in range(trials)]
+    _runs(store, *run_ids, "other", "loose")
+    for c in range(cells):  # added cell-major; listed trial-major
+        for t in range(trials):
+            store.add_campaign_run(CampaignRunRecord("c1", c, t, f"r-c{c}-s{t}"))
+    store.add_campaign_run(CampaignRunRecord("c2", 0, 0, "other"))
+    assert _links(store, "c1") == [(0, 0, "r-c0-s0"), (1, 0, "r-c1-s0"), (2, 0, "r-c2-s0"),
+                                   (0, 1, "r-c0-s1"), (1, 1, "r-c1-s1"), (2, 1, "r-c2-s1")]
+    assert _links(store, "c2") == [(0, 0, "other")]
+    assert store.campaign_of_run("r-c2-s1") == CampaignRunRecord("c1", 2, 1, "r-c2-s1")
+    assert store.campaign_of_run("other") == CampaignRunRecord("c2", 0, 0, "other")
+    assert store.campaign_of_run("loose") is None  # a run in no campaign
+    assert store.campaign_of_run("ghost") is None  # no such run
+    # trial numbers are the seeds' offsets, not positions: gaps are kept as they are
+    store.create_run(rec.run("late", created_at=1.0))
+    store.add_campaign_run(CampaignRunRecord("c2", 4, 29, "late"))
+    assert _links(store, "c2") == [(0, 0, "other"), (4, 29, "late")]
+
+
+def test_add_campaign_run_refuses_and_writes_nothing(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    store.create_campaign(rec.campaign("c2", created_at=60.0))
+    _runs(store, "r1", "r2", "r3", "r4")
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    store.add_campaign_run(CampaignRunRecord("c2", 1, 2, "r4"))
+    with pytest.raises(StoreError, match="unknown campaign ghost"):
+        store.add_campaign_run(CampaignRunRecord("ghost", 0, 1, "r2"))
+    with pytest.raises(StoreError, match="unknown run nope"):
+        store.add_campaign_run(CampaignRunRecord("c1", 0, 1, "nope"))
+    with pytest.raises(StoreError, match="campaign c1: cell 0 trial 0 already has run r1"):
+        store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r2"))
+    with pytest.raises(StoreError, match=r"run r1 already belongs to campaign c1 "
+                                         r"\(cell 0 trial 0\)"):
+        store.add_campaign_run(CampaignRunRecord("c1", 1, 0, "r1"))  # another slot
+    with pytest.raises(StoreError, match=r"run r4 already belongs to campaign c2 "
+                                         r"\(cell 1 trial 2\)"):
+        store.add_campaign_run(CampaignRunRecord("c1", 1, 2, "r4"))  # another campaign
+    with pytest.raises(StoreError, match="already has run r1"):
+        store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))  # the same link again
+    for cell, trial in ((-1, 0), (0, -1)):
+        with pytest.raises(StoreError, match="cell and trial start at 0"):
+            store.add_campaign_run(CampaignRunRecord("c1", cell, trial, "r3"))
+    assert _links(store, "c1") == [(0, 0, "r1")] and _links(store, "c2") == [(1, 2, "r4")]
+    assert [store.campaign_of_run(r) for r in ("r2", "r3", "nope")] == [None, None, None]
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 1, "r2"))  # a right one still works
+    assert _links(store, "c1") == [(0, 0, "r1"), (0, 1, "r2")]
+
+
+def test_unknown_campaign_raises_on_list_and_delete(store: Store) -> None:
+    with pytest.raises(StoreError, match="unknown campaign ghost"):
+        store.list_campaign_runs("ghost")
+    with pytest.raises(StoreError, match="unknown campaign ghost"):
+        store.delete_campaign("ghost")
+
+
+def test_add_campaign_run_is_atomic_under_concurrent_callers(store: Store) -> None:
+    """Eight threads race for one slot, then eight for one run: one wins each race."""
+    store.create_campaign(rec.campaign("c1"))
+    racers = 8
+    _runs(store, *(f"r{k}" for k in range(racers)), "shared")
+
+    def race(records: list[CampaignRunRecord]) -> list[str]:
+        barrier = threading.Barrier(len(records))
+        outcomes: list[str] = []
+
+        def add(record: CampaignRunRecord) -> None:
+            barrier.wait()
+            try:
+                store.add_campaign_run(record)
+                outcomes.append("ok")
+            except StoreError as exc:
+                outcomes.append(str(exc))
+
+        threads = [threading.Thread(target=add, args=(r,)) for r in records]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return outcomes
+
+    same_slot = race([CampaignRunRecord("c1", 0, 0, f"r{k}") for k in range(racers)])
+    assert same_slot.count("ok") == 1
+    assert all("cell 0 trial 0 already has run" in o for o in same_slot if o != "ok")
+    (winner,) = _links(store, "c1")
+    assert winner[:2] == (0, 0)
+    same_run = race([CampaignRunRecord("c1", 1, k, "shared") for k in range(racers)])
+    assert same_run.count("ok") == 1
+    assert all("run shared already belongs to campaign c1" in o for o in same_run if o != "ok")
+    assert len(store.list_campaign_runs("c1")) == 2
+    link = store.campaign_of_run("shared")
+    assert link is not None and (link.campaign_id, link.cell) == ("c1", 1)
+
+
+def test_delete_run_removes_its_campaign_link(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    _runs(store, "r1", "r2")
+    rec.commit(store, "r1", 0)
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 1, 0, "r2"))
+    store.delete_run("r1")
+    assert _links(store, "c1") == [(1, 0, "r2")]
+    assert store.campaign_of_run("r1") is None
+    assert store.get_campaign("c1") == rec.campaign("c1")  # the campaign stays
+    # the (cell, trial) is free again: evolved anew under a new id, or the same one
+    store.create_run(rec.run("r1-again"))
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1-again"))
+    store.delete_run("r1-again")
+    store.create_run(rec.run("r1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    assert _links(store, "c1") == [(0, 0, "r1"), (1, 0, "r2")]
+    assert store.list_generations("r1") == []  # a fresh history
+
+
+def test_delete_campaign_keeps_its_runs(store: Store) -> None:
+    store.create_campaign(rec.campaign("c1"))
+    store.create_campaign(rec.campaign("c2", created_at=60.0))
+    _runs(store, "r1", "r2", "r3")
+    for g in range(2):
+        rec.commit(store, "r1", g)
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 1, "r2"))
+    store.add_campaign_run(CampaignRunRecord("c2", 0, 0, "r3"))
+    kept = (store.list_runs(), store.list_generations("r1"), store.list_individuals("r1", 1))
+    store.delete_campaign("c1")
+    with pytest.raises(StoreError, match="unknown campaign c1"):
+        store.get_campaign("c1")
+    with pytest.raises(StoreError, match="unknown campaign c1"):
+        store.list_campaign_runs("c1")
+    assert [c.campaign_id for c in store.list_campaigns()] == ["c2"]
+    assert (store.list_runs(), store.list_generations("r1"),
+            store.list_individuals("r1", 1)) == kept
+    assert store.get_run("r1").generations_done == 2
+    assert [store.campaign_of_run(r) for r in ("r1", "r2")] == [None, None]
+    assert _links(store, "c2") == [(0, 0, "r3")]  # another campaign's links stay
+    with pytest.raises(StoreError, match="unknown campaign c1"):
+        store.delete_campaign("c1")
+    # the id is free again, with no runs; the old runs may join a campaign again
+    store.create_campaign(rec.campaign("c1", created_at=70.0))
+    assert store.list_campaign_runs("c1") == []
+    store.add_campaign_run(CampaignRunRecord("c1", 5, 0, "r1"))
+    store.add_campaign_run(CampaignRunRecord("c2", 0, 1, "r2"))
+    assert _links(store, "c1") == [(5, 0, "r1")]
+    assert _links(store, "c2") == [(0, 0, "r3"), (0, 1, "r2")]
+
+
+def test_stored_campaigns_are_detached_from_callers(store: Store) -> None:
+    made = rec.campaign("c1")
+    store.create_campaign(made)
+    made.config["base"]["population"] = 0
+    made.config["floats"].clear()
+    read = store.get_campaign("c1")
+    read.config["factors"]["environment"].append("intermittent")
+    store.list_campaigns()[0].config["trials"] = 99
+    again = store.get_campaign("c1")
+    assert again == rec.campaign("c1")
+    assert again.config["base"]["population"] == 4 and len(again.config["floats"]) == 5

@@ -24,6 +24,7 @@ from alembic.runtime.migration import MigrationContext
 from common.config import ExperimentConfig
 from common.evolution import generation_stats, genome_of_payload, method_of
 from services.store import (
+    CampaignRunRecord,
     GenerationRecord,
     IndividualRecord,
     MemoryStore,
@@ -36,6 +37,11 @@ from services.store._models import Base
 from tests.services import store_records as rec
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+_TABLES_0001 = {"runs", "generations", "individuals", "jobs", "workers", "trajectories",
+                "validations"}
+_TABLES_0002 = {"campaigns", "campaign_runs"}
 
 
 def _sqlite(path: Path) -> SQLAlchemyStore:
@@ -67,9 +73,8 @@ def test_migrated_schema_matches_the_models(tmp_path: Path) -> None:
     with store.engine.connect() as conn:
         assert compare_metadata(MigrationContext.configure(conn), Base.metadata) == []
         tables = set(sa.inspect(conn).get_table_names())
-    assert tables == {"alembic_version", "runs", "generations", "individuals", "jobs",
-                      "workers", "trajectories", "validations"}
-    assert current_revision(store.engine) == head_revision() == "0001"
+    assert tables == {"alembic_version", *_TABLES_0001, *_TABLES_0002}
+    assert current_revision(store.engine) == head_revision() == "0002"
     # the comparison is not blind: a column the migration lacks is reported
     extended = sa.MetaData()
     for table in Base.metadata.tables.values():
@@ -91,6 +96,82 @@ def test_downgrade_and_upgrade_again(tmp_path: Path) -> None:
     again = _sqlite(tmp_path / "s.db")  # opening upgrades to head
     again.create_run(rec.run("r1"))
     assert again.get_run("r1").run_id == "r1"
+
+
+def _database_at_0001(path: Path) -> sa.Engine:
+    """A SQLite file migrated to revision 0001 only, as the code before campaigns left it."""
+    engine = sa.create_engine(f"sqlite:///{path}")
+    cfg = alembic_config()
+    with engine.begin() as conn:
+        cfg.attributes["connection"] = conn
+        command.upgrade(cfg, "0001")
+    return engine
+
+
+def test_a_database_at_revision_0001_is_upgraded_on_open(tmp_path: Path) -> None:
+    path = tmp_path / "old.db"
+    engine = _database_at_0001(path)
+    paused = dataclasses.replace(rec.run("r1"), status="paused", message="user",
+                                 generations_done=3, engine_state=rec.state(2),
+                                 best_fitness=8.0)
+    with engine.begin() as conn:  # the run as the store of revision 0001 wrote it
+        conn.execute(sa.insert(Base.metadata.tables["runs"]), [dataclasses.asdict(paused)])
+    assert current_revision(engine) == "0001"
+    assert set(sa.inspect(engine).get_table_names()) == {"alembic_version", *_TABLES_0001}
+    engine.dispose()
+
+    store = open_store(path)
+    assert isinstance(store, SQLAlchemyStore)
+    assert current_revision(store.engine) == "0002"
+    with store.engine.connect() as conn:  # the upgraded schema is the fresh one
+        assert compare_metadata(MigrationContext.configure(conn), Base.metadata) == []
+    assert store.get_run("r1") == paused and store.list_runs() == [paused]
+    assert store.list_campaigns() == [] and store.campaign_of_run("r1") is None
+    store.create_campaign(rec.campaign("c1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 1, 0, "r1"))
+    with pytest.raises(StoreError, match="already has run r1"):
+        store.add_campaign_run(CampaignRunRecord("c1", 1, 0, "r1"))
+    store.close()
+    again = open_store(path)  # at head now: opened as it is
+    assert again.get_campaign("c1") == rec.campaign("c1")
+    assert again.list_campaign_runs("c1") == [CampaignRunRecord("c1", 1, 0, "r1")]
+    assert again.get_run("r1") == paused
+    again.close()
+
+
+def test_downgrade_to_0001_drops_only_the_campaign_tables(tmp_path: Path) -> None:
+    store = _sqlite(tmp_path / "s.db")
+    store.create_run(rec.run("r1"))
+    rec.commit(store, "r1", 0)
+    store.create_campaign(rec.campaign("c1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    cfg = alembic_config()
+    with store.engine.begin() as conn:
+        cfg.attributes["connection"] = conn
+        command.downgrade(cfg, "0001")
+    assert set(sa.inspect(store.engine).get_table_names()) == {"alembic_version",
+                                                                 *_TABLES_0001}
+    assert current_revision(store.engine) == "0001"
+    store.close()
+    again = _sqlite(tmp_path / "s.db")  # upgraded to head again, with empty campaigns
+    assert again.list_campaigns() == [] and again.campaign_of_run("r1") is None
+    assert again.get_run("r1").generations_done == 1
+    assert again.list_individuals("r1", 0) == rec.individuals("r1", 0)
+
+
+def test_the_database_itself_refuses_bad_campaign_links(tmp_path: Path) -> None:
+    """The keys back the store's checks (another writer could skip them): a second run
+    for a slot, a run in two slots, a link to an unknown campaign or run."""
+    store = _sqlite(tmp_path / "s.db")
+    for run_id in ("r1", "r2"):
+        store.create_run(rec.run(run_id))
+    store.create_campaign(rec.campaign("c1"))
+    store.add_campaign_run(CampaignRunRecord("c1", 0, 0, "r1"))
+    for values in ("'c1', 0, 0, 'r2'", "'c1', 0, 1, 'r1'", "'ghost', 0, 1, 'r2'",
+                   "'c1', 0, 1, 'ghost'"):
+        with pytest.raises(sa.exc.IntegrityError), store.engine.begin() as conn:
+            conn.execute(sa.text(f"INSERT INTO campaign_runs VALUES ({values})"))
+    assert store.list_campaign_runs("c1") == [CampaignRunRecord("c1", 0, 0, "r1")]
 
 
 def test_open_store_forms(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -249,6 +330,7 @@ def test_a_database_written_by_older_code_reads_the_same(tmp_path: Path) -> None
     assert text.startswith('{"sym": [0, 0, 3], "par": [[0.0, null]')  # json.dumps' spacing
     store = _sqlite(path)
     assert current_revision(store.engine) == head_revision()
+    assert store.list_campaigns() == [] and store.campaign_of_run("r1") is None
     run = store.get_run("r1")
     assert run == dataclasses.replace(rec.run("r1"), status="paused", message="user",
                                       generations_done=3, engine_state=rec.state(2),

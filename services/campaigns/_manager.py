@@ -1,0 +1,184 @@
+"""Campaigns on the service: each one a thread that keeps its trials' runs going.
+
+A campaign's record and the link of each run to its (cell, trial) are in the store,
+so a coordinator started after a crash re-attaches every unfinished campaign: the
+coordinator resumes the runs themselves, and the campaign's thread submits the
+trials not yet submitted. A run submitted just before a crash, but not yet linked,
+is adopted by its name (``CAMPAIGN_ID/CAMPAIGN-cCELL-sSEED``) instead of being evolved
+twice.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+import uuid
+from collections.abc import Callable
+from typing import Any
+
+from common.campaign import CampaignCell, CampaignConfig
+from services.campaigns._runner import CampaignProgress, Row, trial_row
+from services.coordinator import Coordinator
+from services.store import CampaignRecord, CampaignRunRecord, StoreError
+
+__all__ = ["CampaignManager"]
+
+log = logging.getLogger("plumeforge.campaigns")
+
+_LIVE = ("queued", "running")
+
+
+class CampaignManager:
+    """Submit, follow, cancel and read campaigns over one coordinator."""
+
+    def __init__(self, coordinator: Coordinator, concurrency: int = 4,
+                 on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+        self.coordinator = coordinator
+        self.store = coordinator.store
+        self.concurrency = max(1, concurrency)
+        self._on_event = on_event  # default: the coordinator's event stream
+        self._lock = threading.Lock()
+        self._threads: dict[str, threading.Thread] = {}
+        self._progress: dict[str, CampaignProgress] = {}
+        self._stop = threading.Event()
+        self._started = False
+
+    # -- lifecycle ------------------------------------------------------------------
+    def start(self) -> list[str]:
+        """Re-attach every campaign left running (call after the coordinator's start); a
+        second call does nothing."""
+        with self._lock:
+            if self._started:
+                return []
+            self._started = True
+        resumed = [c.campaign_id for c in self.store.list_campaigns("running")]
+        for campaign_id in resumed:
+            self._follow(campaign_id)
+        return resumed
+
+    def busy(self) -> bool:
+        """Whether a campaign is still being followed (trials left to submit or finish)."""
+        with self._lock:
+            return any(t.is_alive() for t in self._threads.values())
+
+    def close(self) -> None:
+        """Stop following (the campaigns stay "running" for the next coordinator)."""
+        self._stop.set()
+        with self._lock:
+            threads = list(self._threads.values())
+        for thread in threads:
+            thread.join(timeout=10)
+
+    def submit(self, config: CampaignConfig) -> CampaignRecord:
+        """Store the campaign (its base experiment written out) and start its trials."""
+        frozen = config.model_copy(update={
+            "base": config.base_experiment().model_dump(mode="json")})
+        now = time.time()
+        record = CampaignRecord(uuid.uuid4().hex[:12], config.name,
+                                frozen.model_dump(mode="json"), "running", now, now)
+        self.store.create_campaign(record)
+        self._follow(record.campaign_id)
+        return record
+
+    def cancel(self, campaign_id: str) -> None:
+        """Stop submitting trials and cancel the campaign's live runs."""
+        self.store.set_campaign_status(campaign_id, "cancelled")
+        for link in self.store.list_campaign_runs(campaign_id):
+            if self.store.get_run(link.run_id).status in _LIVE:
+                self.coordinator.cancel(link.run_id)
+        self._event(campaign_id, "campaign_status", status="cancelled")
+
+    # -- reading ----------------------------------------------------------------------
+    def config(self, campaign_id: str) -> CampaignConfig:
+        return CampaignConfig.model_validate(self.store.get_campaign(campaign_id).config)
+
+    def rows(self, campaign_id: str) -> list[Row]:
+        """One row per submitted trial, in (trial, cell) order (metrics once finished)."""
+        config = self.config(campaign_id)
+        cells = config.cells()
+        return [trial_row(self.store, link.run_id, cells[link.cell], link.trial, config)
+                for link in self.store.list_campaign_runs(campaign_id)]
+
+    def progress(self, campaign_id: str) -> dict[str, Any]:
+        """Runs done of the total, evaluations per second and ETA (while followed here)."""
+        config = self.config(campaign_id)
+        total = len(config.cells()) * config.trials
+        links = self.store.list_campaign_runs(campaign_id)
+        statuses = [self.store.get_run(link.run_id).status for link in links]
+        done = sum(s not in _LIVE for s in statuses)
+        with self._lock:
+            followed = self._progress.get(campaign_id)
+        return {"total": total, "submitted": len(links), "done": done,
+                "running": sum(s in _LIVE for s in statuses),
+                "failed": sum(s in ("failed", "cancelled") for s in statuses),
+                "evaluations_per_s": None if followed is None else
+                round(followed.evaluations_per_s, 2),
+                "eta_s": None if followed is None or followed.eta_s is None else
+                round(followed.eta_s, 1)}
+
+    # -- the campaign's thread ----------------------------------------------------------
+    def _follow(self, campaign_id: str) -> None:
+        thread = threading.Thread(target=self._guarded, args=(campaign_id,),
+                                  name=f"campaign-{campaign_id}", daemon=True)
+        with self._lock:
+            self._threads[campaign_id] = thread
+        thread.start()
+
+    def _guarded(self, campaign_id: str) -> None:
+        try:
+            self._drive(campaign_id)
+        except Exception as err:  # a campaign's fault must not kill the service
+            log.exception("campaign %s stopped", campaign_id)
+            if not self._stop.is_set():
+                self.store.set_campaign_status(campaign_id, "cancelled", f"error: {err}")
+
+    def _drive(self, campaign_id: str) -> None:
+        config = self.config(campaign_id)
+        cells = config.cells()
+        linked = {(link.cell, link.trial): link.run_id
+                  for link in self.store.list_campaign_runs(campaign_id)}
+        todo = [(cell, trial) for trial in range(config.trials) for cell in cells
+                if (cell.index, trial) not in linked]
+        live = {run_id: (cells[c], t) for (c, t), run_id in linked.items()
+                if self.store.get_run(run_id).status in _LIVE}
+        progress = CampaignProgress(total=len(todo) + len(live))
+        with self._lock:
+            self._progress[campaign_id] = progress
+        while (todo or live) and not self._stop.is_set():
+            if self.store.get_campaign(campaign_id).status != "running":
+                return
+            while todo and len(live) < self.concurrency:
+                cell, trial = todo.pop(0)
+                live[self._start_trial(campaign_id, config, cell, trial)] = (cell, trial)
+            for run_id in [r for r in live if self.store.get_run(r).status not in _LIVE]:
+                cell, trial = live.pop(run_id)
+                self.coordinator.wait(run_id)
+                row = trial_row(self.store, run_id, cell, trial, config)
+                progress.done += 1
+                progress.evaluations += row["evaluations"]
+                self._event(campaign_id, "campaign_trial", row=row)
+            time.sleep(0.2)
+        if not self._stop.is_set() and not todo and not live:
+            self.store.set_campaign_status(campaign_id, "finished")
+            self._event(campaign_id, "campaign_status", status="finished")
+
+    def _start_trial(self, campaign_id: str, config: CampaignConfig, cell: CampaignCell,
+                     trial: int) -> str:
+        """The trial's run: one of the same name left unlinked by a crash, else a new one."""
+        exp = cell.trial(config, trial)
+        name = f"{campaign_id}/{exp.name}"
+        orphans = [r.run_id for r in self.store.list_runs() if r.name == name
+                   and self.store.campaign_of_run(r.run_id) is None]
+        run_id = orphans[0] if orphans else self.coordinator.submit(exp, name=name)
+        try:
+            self.store.add_campaign_run(CampaignRunRecord(campaign_id, cell.index, trial,
+                                                          run_id))
+        except StoreError:
+            log.exception("campaign %s: linking run %s", campaign_id, run_id)
+            raise
+        return run_id
+
+    def _event(self, campaign_id: str, kind: str, **data: Any) -> None:
+        publish = self._on_event or self.coordinator.publish
+        publish(kind, {"campaign_id": campaign_id, **data})

@@ -1,0 +1,72 @@
+"""`plumeforge campaign run smoke --local`, run as a user runs it: every trial evolved and
+validated, rows paired by seed and equal to the runs they stand for, the report written
+and written again from its raw results."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from common.campaign import load_campaign
+from tests.test_cli_evolve import last_json, run
+
+METRICS = ("success_rate", "median_duration_s", "best_fitness", "tree_size",
+           "tree_size_intron_free", "evaluations_to_best")
+
+
+def test_smoke_campaign_runs_pairs_its_trials_and_reports(tmp_path: Path) -> None:
+    out = tmp_path / "smoke"
+    summary = last_json(run("campaign", "run", "smoke", "--local", "--processes", "2",
+                            "--out", str(out), "--json"))
+    assert summary["runs"] == 10 and summary["failed"] == 0
+    rows = json.loads((out / "results.json").read_text())
+    assert [(r["trial"], r["algorithm"]) for r in rows] == [
+        (t, a) for t in range(5) for a in ("g1", "sgp")]
+    assert [r["seed"] for r in rows] == [t for t in range(5) for _ in range(2)]
+    for r in rows:
+        assert r["status"] == "finished"
+        assert 0.0 <= r["success_rate"] <= 1.0 and r["best_fitness"] > 0
+        assert 0 < r["tree_size_intron_free"] <= r["tree_size"]
+        assert 0 < r["evaluations_to_best"] <= r["evaluations"]
+    assert max(r["success_rate"] for r in rows) >= 0.5  # the runs learned something
+
+    # a row is the run it names: trial 3 of g1 evolved alone gives the same numbers
+    smoke = load_campaign("smoke")
+    trial = smoke.cells()[0].trial(smoke, 3)
+    exp = tmp_path / "trial.yaml"
+    exp.write_text(yaml.safe_dump(trial.model_dump(mode="json")))
+    alone = last_json(run("evolve", str(exp), "--local", "--json", "--processes", "1"))
+    (row,) = [r for r in rows if r["trial"] == 3 and r["algorithm"] == "g1"]
+    assert alone["best_fitness"] == row["best_fitness"]
+    assert alone["validation_success_rate"] == row["success_rate"]
+    assert alone["best_size"] == row["tree_size"]
+
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 10 and list(table["success_rate"]) == [r["success_rate"] for r in rows]
+    stats = json.loads((out / "stats.json").read_text())
+    assert [(s["comparison"], s["metric"]) for s in stats] == [("algorithm", m) for m in METRICS]
+    assert all(s["levels"] == ["g1", "sgp"] and s["group"] == {"environment": "stable",
+                                                               "start": "corner"}
+               for s in stats)
+    html = (out / "report.html").read_text()
+    assert html.count("<svg") == len(METRICS) and "g1 vs sgp" in html
+
+    # the report again from the raw results: the same statistics
+    again = tmp_path / "again"
+    proc = run("campaign", "report", str(out), "--out", str(again))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((again / "stats.json").read_text()) == stats
+
+
+def test_campaign_mistakes_are_named(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nfactors: {algorithm: [g1, g7]}\n")
+    proc = run("campaign", "run", str(bad), "--local")
+    assert proc.returncode == 2 and "algorithm = 'g7'" in proc.stderr
+    proc = run("campaign", "run", "smoke")
+    assert proc.returncode == 2 and "--local" in proc.stderr
+    proc = run("campaign", "report", str(tmp_path))
+    assert proc.returncode == 2 and "not a campaign report directory" in proc.stderr
