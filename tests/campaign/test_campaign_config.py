@@ -78,3 +78,18 @@ def test_bundled_smoke_campaign_is_small_and_paired(tmp_path: Path) -> None:
     bad.write_text("name: bad\nfactors: {algorithm: [g1]}\ntrials: -1\n")
     with pytest.raises(ConfigError, match=r"bad.yaml: trials = -1"):
         load_campaign(bad)
+
+
+def test_every_bundled_campaign_loads_and_names_its_runs_uniquely() -> None:
+    from common.config import configs_dir
+
+    sizes = {}
+    for path in sorted(configs_dir("campaigns").glob("*.yaml")):
+        campaign = load_campaign(path.stem)
+        cells = campaign.cells()
+        names = {c.trial(campaign, s).name for c in cells for s in range(campaign.trials)}
+        assert len(names) == len(cells) * campaign.trials, path.name
+        sizes[path.stem] = len(names)
+    # the thesis's chapter-4 and chapter-5 campaigns: 9 scenarios x approaches x 30 trials
+    assert sizes["ch4_methods"] == 4 * 9 * 30 and sizes["ch4_evaluations"] == 4 * 9 * 30
+    assert sizes["ch4_fitness"] == 6 * 9 * 30 and sizes["ch5_teams"] == 7 * 9 * 30
