@@ -21,6 +21,14 @@ def pytest_sessionstart(session: pytest.Session) -> None:
                    stdout=subprocess.DEVNULL)
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Files with a long (``slow``) test first, in their collected order, then the others:
+    xdist's ``--dist loadfile`` hands out files in this order, and a long file handed out
+    last is the whole suite waiting on one worker."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)  # stable: each file's order kept
+
+
 def environment(name: str = "stable", **overrides: Any) -> EnvironmentConfig:
     """A bundled environment with dotted-path overrides, validated again.
 

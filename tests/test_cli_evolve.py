@@ -6,7 +6,10 @@ import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+import pytest
 
 from tests.services.procs import local_reference
 
@@ -25,12 +28,19 @@ def last_json(proc: subprocess.CompletedProcess[str]) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_walk(
         tmp_path: Path) -> None:
     out = tmp_path / "best.txt"
-    one = last_json(run("evolve", "quick", "--local", "--json", "--processes", "1",
-                        "--save", str(out)))
-    two = last_json(run("evolve", "quick", "--local", "--json", "--processes", "2"))
+    # the two runs and the plain loop's reference at once: most of each is waiting on the
+    # others' processes or kernels (the kernels release the GIL)
+    with ThreadPoolExecutor(3) as pool:
+        runs = [pool.submit(run, "evolve", "quick", "--local", "--json", "--processes", "1",
+                            "--save", str(out)),
+                pool.submit(run, "evolve", "quick", "--local", "--json", "--processes", "2")]
+        reference_job = pool.submit(local_reference, "quick")
+        one, two = (last_json(r.result()) for r in runs)
+        reference = reference_job.result()
     assert one["genome_sha256"] == two["genome_sha256"]
     assert one["best_fitness"] == two["best_fitness"]
     assert [h["best_fitness"] for h in one["history"]] == [h["best_fitness"]
@@ -42,7 +52,6 @@ def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_
     assert one["cache_hit_rate"] == round(sum(hits) / sum(h["evaluations"]
                                                            for h in one["history"]), 4)
     # the service's run loop behind --local gives what the plain ask/evaluate/tell loop gives
-    reference = local_reference("quick")
     assert one["population_sha256"] == reference["population_sha256"]
     assert one["genome_sha256"] == reference["genome_sha256"]
     baseline = last_json(run("validate-controller", "random_walk", "--env", "stable",

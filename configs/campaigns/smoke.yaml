@@ -2,9 +2,9 @@
 # stable environment's corner scenario, 5 paired trials at a small population.
 # `plumeforge campaign run smoke --local` finishes it in a few minutes; the tests use it.
 name: smoke
-description: "G1 vs SGP on stable/corner: 5 trials, population 60, 8 generations, validation on 10 instances"
+description: "G1 vs SGP on stable/corner: 5 trials, population 40, 6 generations, validation on 10 instances"
 base: quick
-set: {population: 60, generations: 8, validation_instances: 10}
+set: {population: 40, generations: 6, validation_instances: 10}
 factors:
   algorithm: [g1, sgp]
   environment: [stable]

@@ -8,18 +8,22 @@ import json
 from pathlib import Path
 
 import pandas as pd
+import pytest
 import yaml
+from typer.testing import CliRunner
 
 from common.campaign import load_campaign
+from plumeforge.cli import build_app
 from tests.test_cli_evolve import last_json, run
 
 METRICS = ("success_rate", "median_duration_s", "best_fitness", "tree_size",
            "tree_size_intron_free", "evaluations_to_best")
 
 
+@pytest.mark.slow
 def test_smoke_campaign_runs_pairs_its_trials_and_reports(tmp_path: Path) -> None:
     out = tmp_path / "smoke"
-    summary = last_json(run("campaign", "run", "smoke", "--local", "--processes", "2",
+    summary = last_json(run("campaign", "run", "smoke", "--local", "--processes", "1",
                             "--out", str(out), "--json"))
     assert summary["runs"] == 10 and summary["failed"] == 0
     rows = json.loads((out / "results.json").read_text())
@@ -62,11 +66,12 @@ def test_smoke_campaign_runs_pairs_its_trials_and_reports(tmp_path: Path) -> Non
 
 
 def test_campaign_mistakes_are_named(tmp_path: Path) -> None:
+    app, cli = build_app(), CliRunner()
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nfactors: {algorithm: [g1, g7]}\n")
-    proc = run("campaign", "run", str(bad), "--local")
-    assert proc.returncode == 2 and "algorithm = 'g7'" in proc.stderr
-    proc = run("campaign", "run", "smoke")
-    assert proc.returncode == 2 and "--local" in proc.stderr
-    proc = run("campaign", "report", str(tmp_path))
-    assert proc.returncode == 2 and "not a campaign report directory" in proc.stderr
+    result = cli.invoke(app, ["campaign", "run", str(bad), "--local"])
+    assert result.exit_code == 2 and "algorithm = 'g7'" in result.output
+    result = cli.invoke(app, ["campaign", "run", "smoke"])
+    assert result.exit_code == 2 and "--local" in result.output
+    result = cli.invoke(app, ["campaign", "report", str(tmp_path)])
+    assert result.exit_code == 2 and "not a campaign report directory" in result.output

@@ -11,6 +11,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from services.store import open_store
 from tests.services.procs import free_port, spawn, stop, wait_for
 from tests.test_cli_evolve import last_json, run
 
@@ -18,7 +19,7 @@ pytestmark = pytest.mark.slow
 
 TINY = """name: tiny
 base: quick
-set: {population: 40, generations: 6, validation_instances: 5}
+set: {population: 30, generations: 4, validation_instances: 5}
 factors:
   algorithm: [g1, sgp]
 trials: 3
@@ -37,6 +38,15 @@ def _up(db: Path, endpoint: str, port: int, log: Path):  # type: ignore[no-untyp
                str(port), log=log)
     wait_for(lambda: _serving(port), 120, "the API")
     return up
+
+
+def _finished_trials(db: Path, campaign_id: str) -> int:
+    store = open_store(db)
+    try:
+        return sum(store.get_run(link.run_id).status == "finished"
+                   for link in store.list_campaign_runs(campaign_id))
+    finally:
+        store.close()
 
 
 def _serving(port: int) -> bool:
@@ -62,6 +72,7 @@ def test_a_campaign_over_rest_survives_kill_9_and_equals_the_local_run(tmp_path:
         wait_for(lambda: _progress(api, cid)["progress"]["done"] >= 1, 300, "a first trial")
         stop(up, signal.SIGKILL)  # the coordinator crashes mid-campaign...
         stop(workers[0], signal.SIGKILL)  # ...and so does a worker
+        assert _finished_trials(db, cid) < 6  # the crash left trials to do
         second = _up(db, endpoint, port, tmp_path / "up2")
         wait_for(lambda: _progress(api, cid)["status"] == "finished", 600, "the campaign")
         state = _progress(api, cid)
