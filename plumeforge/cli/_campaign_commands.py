@@ -177,6 +177,28 @@ def campaign_fetch(
     typer.echo(f"{len(rows)} trials; report: {written['report.html']}")
 
 
+def bench_campaign_command(
+    trials: Annotated[int, typer.Option("--trials", min=1)] = 30,
+    population: Annotated[int, typer.Option("--population", min=10)] = 500,
+    generations: Annotated[int, typer.Option("--generations", min=1)] = 100,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="local worker "
+                                         "processes")] = 2,
+    environment: Annotated[str, typer.Option("--environment")] = "stable",
+    start: Annotated[str, typer.Option("--start")] = "corner",
+    concurrency: Annotated[int, typer.Option("--concurrency", min=1, help="runs evolving "
+                                             "at once")] = 4,
+    as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+) -> None:
+    """A chapter-4 cell (30 trials of G1, F2 x 3) on the service: cell_minutes, and the
+    pool_busy_fraction while it runs (plumeforge/cli/_bench_campaign.py)."""
+    from plumeforge.cli._bench_campaign import bench_campaign
+    from plumeforge.cli._output import print_figures
+
+    print_figures(bench_campaign(trials, population, generations, workers, environment,
+                                 start, concurrency), as_json)
+
+
 def register(app: typer.Typer, bench: typer.Typer) -> None:
-    """Add the `campaign` group to the CLI."""
+    """Add the `campaign` group to the CLI, and `bench campaign`."""
     app.add_typer(campaign_app, name="campaign")
+    bench.command("campaign")(bench_campaign_command)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import shutil
 import statistics
@@ -26,6 +25,7 @@ from playwright.sync_api import Browser, sync_playwright
 
 from common.campaign import GroupAnalysis, PairwiseResult, write_report
 from common.campaign._report import draw_figure, panel_grid
+from tests.browser import CHROMIUM_ARGS, chromium_path
 
 ENVIRONMENTS = ["stable", "windy"]
 STARTS = ["corner", "center"]
@@ -34,10 +34,6 @@ TRIALS = 6
 METRICS = {"success_rate": "validation success rate",
            "median_duration_s": "median duration of successful searches (s)"}
 TITLE = "Campaign <G1 & G2>"
-# as tests/dashboard/conftest.py launches Debian's chromium on a closed network
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--disable-dev-shm-usage"]
 
 
 def success(env: str, start: str, alg: str, trial: int) -> float:
@@ -261,13 +257,6 @@ def test_markdown_report(report: dict[str, Path]) -> None:
     assert links == [f"figures/{stem}.png" for stem in FIGURES]
     assert all((report["report.md"].parent / link).is_file() for link in links)
 
-
-def chromium_path() -> str:
-    path = os.environ.get("PLUMEFORGE_CHROMIUM") or shutil.which("chromium") or ""
-    if not path:
-        pytest.fail("Debian's chromium is not installed (apt-get install chromium), "
-                    "or set PLUMEFORGE_CHROMIUM to a Chromium binary")
-    return path
 
 
 @pytest.fixture(scope="module")

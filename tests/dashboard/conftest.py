@@ -8,8 +8,6 @@ uncaught exception fails the test that caused it.
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,25 +18,15 @@ import pytest
 from playwright.sync_api import Browser, Page, Playwright, sync_playwright
 
 from tests.api.stack import Stack, experiment, running_stack, wait_run
+from tests.browser import CHROMIUM_ARGS, chromium_path
 
 TOKEN = "dashboard-test-token"
 # git-ignored: a test run leaves the tracked docs/screenshots/ alone; `make screenshots`
 # runs these tests and copies the pictures from here into docs/screenshots/
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "build" / "screenshots"
-# what this machine kind needs for a headless Chromium on a closed network
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--disable-dev-shm-usage"]
 WIDE = {"width": 1280, "height": 800}
 NARROW = {"width": 390, "height": 844}
 
-
-def chromium_path() -> str:
-    path = os.environ.get("PLUMEFORGE_CHROMIUM") or shutil.which("chromium") or ""
-    if not path:
-        pytest.fail("Debian's chromium is not installed: `make test` installs it "
-                    "(apt-get install chromium), or set PLUMEFORGE_CHROMIUM to a Chromium binary")
-    return path
 
 
 @pytest.fixture(scope="session")
