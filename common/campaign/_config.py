@@ -18,6 +18,14 @@ field; ``{field}`` in a string is filled from the cell's experiment::
       approach:
         G: {method: gp}
         GPI: {method: gpi, infotaxis: {params_file: "ei_{environment}_{start}"}}
+
+A transfer adds a level that is not evolved: trial s of a transfer cell validates the
+best of trial s of its source cell (the cell with the `from` level and the same other
+levels) with `set` changed, e.g. the thesis's G1to3, G1's controllers on three robots::
+
+    transfers:
+      approach:
+        G1to3: {from: G1, set: {robots: 3}}
 """
 
 from __future__ import annotations
@@ -39,8 +47,8 @@ from common.config import (
     read_yaml_config,
 )
 
-__all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "load_campaign",
-           "parse_campaign"]
+__all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "Transfer",
+           "load_campaign", "parse_campaign"]
 
 # what is measured on every trial (docs/campaigns.md), in display order, with its label
 METRICS: dict[str, str] = {
@@ -79,6 +87,15 @@ class Comparison(_Model):
 Levels = list[Scalar] | dict[str, dict[str, Any]]
 
 
+class Transfer(_Model):
+    """A level whose trials validate the `from` level's best controllers with `set`."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    source: str = Field(alias="from")
+    set: dict[str, Any] = Field(default_factory=dict)
+
+
 class CampaignConfig(_Model):
     """A campaign: cells = the cross product of `factors`, each run in `trials` trials."""
 
@@ -92,6 +109,7 @@ class CampaignConfig(_Model):
     alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
     compare: list[Comparison] = Field(default_factory=list)
+    transfers: dict[str, dict[str, Transfer]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _consistent(self) -> CampaignConfig:
@@ -100,10 +118,14 @@ class CampaignConfig(_Model):
         for factor, levels in self.factors.items():
             _check_levels(factor, levels)
         _check_fields("set", self.set)
+        self._check_transfers()
         for comparison in self.compare:
             if comparison.factor not in self.factors:
                 raise ValueError(f"compare.factor {comparison.factor!r} is not a factor; "
                                  f"factors: {', '.join(self.factors)}")
+            if len(self.level_labels(comparison.factor)) < 2:
+                raise ValueError(f"compare.factor {comparison.factor!r} has one level: "
+                                 "a comparison needs two or more")
             others = [f for f in self.factors if f != comparison.factor]
             for other in comparison.within or []:
                 if other not in others:
@@ -117,12 +139,31 @@ class CampaignConfig(_Model):
             return list(comparison.within)
         return [f for f in self.factors if f != comparison.factor]
 
-    def level_labels(self, factor: str) -> list[str]:
+    def _check_transfers(self) -> None:
+        for factor, transfers in self.transfers.items():
+            if factor not in self.factors:
+                raise ValueError(f"transfers.{factor}: not a factor; factors: "
+                                 f"{', '.join(self.factors)}")
+            evolved = self._evolved_labels(factor)
+            for label, transfer in transfers.items():
+                if label in evolved:
+                    raise ValueError(f"transfers.{factor}.{label}: already a level")
+                if transfer.source not in evolved:
+                    raise ValueError(f"transfers.{factor}.{label}.from {transfer.source!r}: "
+                                     f"not an evolved level ({', '.join(evolved)})")
+                _check_fields(f"transfers.{factor}.{label}.set", transfer.set)
+
+    def _evolved_labels(self, factor: str) -> list[str]:
         levels = self.factors[factor]
         return list(levels) if isinstance(levels, dict) else [str(v) for v in levels]
 
+    def level_labels(self, factor: str) -> list[str]:
+        """The factor's levels: the evolved ones, then its transfers."""
+        return self._evolved_labels(factor) + list(self.transfers.get(factor, {}))
+
     def cells(self, base: ExperimentConfig | None = None) -> list[CampaignCell]:
-        """Every cell, factors varying slowest-first in their order, each validated."""
+        """Every evolved cell, factors varying slowest-first in their order, then every
+        transfer cell; each validated."""
         base_exp = base if base is not None else self.base_experiment()
         start = {**base_exp.model_dump(), **self.set}
         cells = []
@@ -134,7 +175,20 @@ class CampaignConfig(_Model):
             for _, overlay in combo:
                 data = _merged(data, overlay)
             cells.append(CampaignCell(index, labels, _validated(self, index, labels, data)))
-        return cells
+        return cells + self._transfer_cells(cells)
+
+    def _transfer_cells(self, evolved: list[CampaignCell]) -> list[CampaignCell]:
+        out: list[CampaignCell] = []
+        for factor, transfers in self.transfers.items():
+            for label, transfer in transfers.items():
+                for source in (c for c in evolved if c.labels[factor] == transfer.source):
+                    index = len(evolved) + len(out)
+                    labels = {**source.labels, factor: label}
+                    data = _merged(source.experiment.model_dump(), transfer.set)
+                    out.append(CampaignCell(index, labels,
+                                            _validated(self, index, labels, data),
+                                            source=source.index))
+        return out
 
     def base_experiment(self) -> ExperimentConfig:
         if isinstance(self.base, str):
@@ -157,6 +211,7 @@ class CampaignCell:
     index: int
     labels: dict[str, str]  # factor -> level label
     experiment: ExperimentConfig
+    source: int | None = None  # a transfer cell: the evolved cell whose best it validates
 
     @property
     def label(self) -> str:

@@ -52,7 +52,7 @@ def campaign_run(
 
     from common.campaign import write_campaign_report
     from plumeforge.local import local_coordinator
-    from services.campaigns import CampaignProgress, run_campaign
+    from services.campaigns import CampaignProgress, evolved_runs, run_campaign
 
     if not local:
         raise typer.BadParameter("campaigns run with --local for now (no service route yet)",
@@ -60,7 +60,7 @@ def campaign_run(
     config = _load(campaign)
     out_dir = out or Path("build") / "campaigns" / config.name
     workers = max(1, processes or os.cpu_count() or 1)
-    total = len(config.cells()) * config.trials
+    total = evolved_runs(config)
     with local_coordinator(workers=workers, processes=workers if workers > 1 else 0) as coord, \
             Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                      TextColumn("{task.fields[rate]} eval/s  ETA {task.fields[eta]}"),

@@ -22,7 +22,7 @@ from common.campaign import (
 from common.config import ConfigError
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
-from services.campaigns import CampaignManager
+from services.campaigns import CampaignManager, evolved_runs
 from services.store import CAMPAIGN_STATUSES, CampaignRecord, StoreError
 
 __all__ = ["CampaignService"]
@@ -40,9 +40,10 @@ class CampaignService:
     def create(self, body: Any) -> CampaignRecord:
         config = self._parsed(body)
         cells = config.cells()
-        if len(cells) * config.trials > self.max_runs:
-            raise InvalidError(f"{len(cells)} cells × {config.trials} trials = "
-                               f"{len(cells) * config.trials} runs, over the limit of "
+        runs = evolved_runs(config)
+        if runs > self.max_runs:
+            raise InvalidError(f"{runs // config.trials} evolved cells × {config.trials} "
+                               f"trials = {runs} runs, over the limit of "
                                f"{self.max_runs} (setting max_campaign_runs)",
                                ["body", "trials"], config.trials, kind="campaign_too_large")
         for cell in cells:

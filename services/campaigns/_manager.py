@@ -10,6 +10,7 @@ twice.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -18,8 +19,15 @@ from collections.abc import Callable
 from typing import Any
 
 from common.campaign import CampaignCell, CampaignConfig
-from services.campaigns._runner import CampaignProgress, Row, trial_row
-from services.coordinator import Coordinator
+from services.campaigns._runner import (
+    CampaignProgress,
+    Row,
+    evolved_runs,
+    transfer_row,
+    transfers_of,
+    trial_row,
+)
+from services.coordinator import Coordinator, CoordinatorError
 from services.store import CampaignRecord, CampaignRunRecord, StoreError
 
 __all__ = ["CampaignManager"]
@@ -41,6 +49,7 @@ class CampaignManager:
         self._lock = threading.Lock()
         self._threads: dict[str, threading.Thread] = {}
         self._progress: dict[str, CampaignProgress] = {}
+        self._rows: dict[str, Row] = {}  # run_id -> row, once its run is over (it stays so)
         self._stop = threading.Event()
         self._started = False
 
@@ -86,7 +95,8 @@ class CampaignManager:
         self.store.set_campaign_status(campaign_id, "cancelled")
         for link in self.store.list_campaign_runs(campaign_id):
             if self.store.get_run(link.run_id).status in _LIVE:
-                self.coordinator.cancel(link.run_id)
+                with contextlib.suppress(CoordinatorError):  # it ended meanwhile
+                    self.coordinator.cancel(link.run_id)
         self._event(campaign_id, "campaign_status", status="cancelled")
 
     # -- reading ----------------------------------------------------------------------
@@ -97,13 +107,34 @@ class CampaignManager:
         """One row per submitted trial, in (trial, cell) order (metrics once finished)."""
         config = self.config(campaign_id)
         cells = config.cells()
-        return [trial_row(self.store, link.run_id, cells[link.cell], link.trial, config)
-                for link in self.store.list_campaign_runs(campaign_id)]
+        keyed = []
+        for link in self.store.list_campaign_runs(campaign_id):
+            for cell in [cells[link.cell], *transfers_of(cells, cells[link.cell])]:
+                keyed.append(((link.trial, cell.index),
+                              self._row(link.run_id, cell, link.trial, config)))
+        return [row for _, row in sorted(keyed, key=lambda kr: kr[0])]
+
+    def _row(self, run_id: str, cell: CampaignCell, trial: int, config: CampaignConfig) -> Row:
+        """A trial's row (a transfer cell's from its source's run); kept once the run is
+        over (reading a finished run's population back, or validating a transfer, costs
+        tens of milliseconds or more, and a thesis campaign has hundreds)."""
+        key = f"{run_id}/{cell.index}"
+        with self._lock:
+            if key in self._rows:
+                return self._rows[key]
+        if cell.source is None:
+            row = trial_row(self.store, run_id, cell, trial, config)
+        else:
+            row = transfer_row(self.store, run_id, cell, trial, config)
+        if row["status"] not in _LIVE:
+            with self._lock:
+                self._rows[key] = row
+        return row
 
     def progress(self, campaign_id: str) -> dict[str, Any]:
         """Runs done of the total, evaluations per second and ETA (while followed here)."""
         config = self.config(campaign_id)
-        total = len(config.cells()) * config.trials
+        total = evolved_runs(config)
         links = self.store.list_campaign_runs(campaign_id)
         statuses = [self.store.get_run(link.run_id).status for link in links]
         done = sum(s not in _LIVE for s in statuses)
@@ -139,7 +170,7 @@ class CampaignManager:
         linked = {(link.cell, link.trial): link.run_id
                   for link in self.store.list_campaign_runs(campaign_id)}
         todo = [(cell, trial) for trial in range(config.trials) for cell in cells
-                if (cell.index, trial) not in linked]
+                if cell.source is None and (cell.index, trial) not in linked]
         live = {run_id: (cells[c], t) for (c, t), run_id in linked.items()
                 if self.store.get_run(run_id).status in _LIVE}
         progress = CampaignProgress(total=len(todo) + len(live))
@@ -154,10 +185,12 @@ class CampaignManager:
             for run_id in [r for r in live if self.store.get_run(r).status not in _LIVE]:
                 cell, trial = live.pop(run_id)
                 self.coordinator.wait(run_id)
-                row = trial_row(self.store, run_id, cell, trial, config)
+                row = self._row(run_id, cell, trial, config)
                 progress.done += 1
                 progress.evaluations += row["evaluations"]
-                self._event(campaign_id, "campaign_trial", row=row)
+                for done in [row] + [self._row(run_id, t, trial, config)
+                                     for t in transfers_of(cells, cell)]:
+                    self._event(campaign_id, "campaign_trial", row=done)
             time.sleep(0.2)
         if not self._stop.is_set() and not todo and not live:
             self.store.set_campaign_status(campaign_id, "finished")
@@ -182,3 +215,4 @@ class CampaignManager:
     def _event(self, campaign_id: str, kind: str, **data: Any) -> None:
         publish = self._on_event or self.coordinator.publish
         publish(kind, {"campaign_id": campaign_id, **data})
+

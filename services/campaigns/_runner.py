@@ -16,11 +16,13 @@ from typing import Any
 
 from common.campaign import CampaignCell, CampaignConfig
 from common.config import ExperimentConfig
+from common.controllers import validate
 from common.evolution import method_of
 from services.coordinator import Coordinator
 from services.store import GenerationRecord, Store
 
-__all__ = ["CampaignProgress", "run_campaign", "trial_row"]
+__all__ = ["CampaignProgress", "evolved_runs", "run_campaign", "transfer_row", "transfers_of",
+           "trial_row"]
 
 Row = dict[str, Any]
 
@@ -53,7 +55,8 @@ def run_campaign(coordinator: Coordinator, campaign: CampaignConfig, concurrency
     A run that does not finish gives a row with its status and no metrics.
     """
     cells = campaign.cells()
-    todo = [(cell, trial) for trial in range(campaign.trials) for cell in cells]
+    todo = [(cell, trial) for trial in range(campaign.trials) for cell in cells
+            if cell.source is None]
     progress = CampaignProgress(total=len(todo))
     live: dict[str, tuple[CampaignCell, int]] = {}
     rows: dict[tuple[int, int], Row] = {}
@@ -64,12 +67,25 @@ def run_campaign(coordinator: Coordinator, campaign: CampaignConfig, concurrency
         run_id = _wait_any(coordinator, list(live))
         cell, trial = live.pop(run_id)
         rows[(trial, cell.index)] = trial_row(coordinator.store, run_id, cell, trial, campaign)
+        for transfer in transfers_of(cells, cell):
+            rows[(trial, transfer.index)] = transfer_row(coordinator.store, run_id, transfer,
+                                                         trial, campaign)
         progress.done += 1
         progress.failed += rows[(trial, cell.index)]["status"] != "finished"
         progress.evaluations += rows[(trial, cell.index)]["evaluations"]
         if on_progress is not None:
             on_progress(progress)
     return [rows[key] for key in sorted(rows)]
+
+
+def evolved_runs(campaign: CampaignConfig) -> int:
+    """The runs a campaign evolves: its evolved cells × trials (transfers evolve none)."""
+    return sum(c.source is None for c in campaign.cells()) * campaign.trials
+
+
+def transfers_of(cells: list[CampaignCell], cell: CampaignCell) -> list[CampaignCell]:
+    """The transfer cells that validate `cell`'s best controllers."""
+    return [c for c in cells if c.source == cell.index]
 
 
 def _wait_any(coordinator: Coordinator, run_ids: list[str]) -> str:
@@ -103,6 +119,31 @@ def trial_row(store: Store, run_id: str, cell: CampaignCell, trial: int,
                        best_fitness=best_fitness, tree_size=method.size(best),
                        tree_size_intron_free=method.size(method.simplified(best)),
                        evaluations_to_best=evaluations_to_best(generations, best_fitness))
+    return {**row, **metrics}
+
+
+def transfer_row(store: Store, source_run_id: str, cell: CampaignCell, trial: int,
+                 campaign: CampaignConfig) -> Row:
+    """Trial `trial` of a transfer cell: the best of its source's run, validated in the
+    transfer cell's setting (e.g. on three robots), without evolving. Training fields
+    (best fitness, evaluations) are empty; the sizes are the source's."""
+    run = store.get_run(source_run_id)
+    exp = cell.trial(campaign, trial)
+    row: Row = {"campaign": campaign.name, "cell": cell.label, "trial": trial,
+                "seed": exp.seed, "run_id": source_run_id, **cell.labels,
+                "status": run.status, "evaluations": 0}
+    metrics = dict.fromkeys(("success_rate", "median_duration_s", "best_fitness",
+                             "tree_size", "tree_size_intron_free", "evaluations_to_best"))
+    if run.status == "finished" and run.engine_state is not None:
+        source = method_of(ExperimentConfig.model_validate(run.experiment))
+        best, _ = source.best(source.loads(run.engine_state))
+        target = method_of(exp)
+        summary = validate(target.controller(best), target.scenario,
+                           exp.validation_instances).summary()
+        metrics.update(success_rate=summary["success_rate"],
+                       median_duration_s=summary["median_duration_s"],
+                       tree_size=source.size(best),
+                       tree_size_intron_free=source.size(source.simplified(best)))
     return {**row, **metrics}
 
 

@@ -58,6 +58,8 @@ def test_named_overlays_fill_fields_from_the_cell() -> None:
     ({"set": {"populaton": 5}}, "set.populaton: not an experiment field"),
     ({"trials": 0}, "trials = 0"),
     ({"compare": [{"factor": "environment"}]}, "compare.factor 'environment' is not a factor"),
+    ({"factors": {"algorithm": ["g1"]}, "compare": [{"factor": "algorithm"}]},
+     "compare.factor 'algorithm' has one level"),
     ({"compare": [{"factor": "algorithm", "metrics": ["speed"]}]}, "unknown metric 'speed'"),
     ({"factors": {"approach": {"X": {"infotaxis": {"params_file": "ei_{colour}"}}}}},
      "cannot fill"),
@@ -87,9 +89,40 @@ def test_every_bundled_campaign_loads_and_names_its_runs_uniquely() -> None:
     for path in sorted(configs_dir("campaigns").glob("*.yaml")):
         campaign = load_campaign(path.stem)
         cells = campaign.cells()
-        names = {c.trial(campaign, s).name for c in cells for s in range(campaign.trials)}
-        assert len(names) == len(cells) * campaign.trials, path.name
+        evolved = [c for c in cells if c.source is None]
+        names = {c.trial(campaign, s).name for c in evolved for s in range(campaign.trials)}
+        assert len(names) == len(evolved) * campaign.trials, path.name
         sizes[path.stem] = len(names)
     # the thesis's chapter-4 and chapter-5 campaigns: 9 scenarios x approaches x 30 trials
     assert sizes["ch4_methods"] == 4 * 9 * 30 and sizes["ch4_evaluations"] == 4 * 9 * 30
     assert sizes["ch4_fitness"] == 6 * 9 * 30 and sizes["ch5_teams"] == 7 * 9 * 30
+    assert load_campaign("ch5_teams").level_labels("approach")[-3:] == [
+        "G1to3", "G1to5", "G1to10"]
+
+
+def test_transfer_cells_validate_a_source_cells_best_elsewhere() -> None:
+    campaign = parse_campaign(_campaign(
+        factors={"approach": {"G1": {"robots": 1}, "G3": {"robots": 3}},
+                 "start": ["corner", "border"]},
+        transfers={"approach": {"G1to3": {"from": "G1", "set": {"robots": 3}}}},
+        compare=[{"factor": "approach"}]))
+    cells = campaign.cells()
+    assert campaign.level_labels("approach") == ["G1", "G3", "G1to3"]
+    transfers = [c for c in cells if c.source is not None]
+    assert [(c.index, c.source, c.labels["start"]) for c in transfers] == [
+        (4, 0, "corner"), (5, 1, "border")]
+    assert {c.experiment.robots for c in transfers} == {3}
+    assert cells[transfers[0].source].labels == {"approach": "G1", "start": "corner"}
+
+
+@pytest.mark.parametrize(("transfers", "needle"), [
+    ({"colour": {"x": {"from": "g1"}}}, "transfers.colour: not a factor"),
+    ({"algorithm": {"x": {"from": "g9"}}}, "transfers.algorithm.x.from 'g9': not an evolved"),
+    ({"algorithm": {"sgp": {"from": "g1"}}}, "transfers.algorithm.sgp: already a level"),
+    ({"algorithm": {"x": {"from": "g1", "set": {"robts": 3}}}},
+     "transfers.algorithm.x.set.robts: not an experiment field"),
+])
+def test_transfer_mistakes_are_named(transfers: dict[str, object], needle: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        parse_campaign(_campaign(transfers=transfers))
+    assert needle in str(err.value)

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from common.campaign import parse_campaign
+from common.config import ExperimentConfig
 from plumeforge.local import local_coordinator
 from services.campaigns import CampaignManager, run_campaign
 from services.store import open_store
@@ -77,3 +78,32 @@ def test_a_restarted_coordinator_finishes_the_campaign_once(tmp_path: Path) -> N
         assert len(store.list_runs()) == 6 and store.get_campaign(cid).status == "finished"
         assert all(store.get_run(link.run_id).status == "finished" for link in links)
         assert manager.progress(cid)["done"] == 6
+
+
+def test_a_transfer_cell_validates_the_source_best_on_more_robots(tmp_path: Path) -> None:
+    from common.controllers import validate
+    from common.evolution import method_of
+
+    config = parse_campaign({**TINY, "factors": {"algorithm": ["g1"]}, "compare": [],
+                             "transfers": {"algorithm": {"g1to3": {
+                                 "from": "g1", "set": {"robots": 3}}}}})
+    with local_coordinator(open_store(tmp_path / "t.db"), workers=1) as coordinator:
+        local = run_campaign(coordinator, config)
+        manager = CampaignManager(coordinator)
+        cid = manager.submit(config).campaign_id
+        _wait(manager)
+        served = manager.rows(cid)
+        run = coordinator.store.get_run(local[0]["run_id"])
+    assert [(r["trial"], r["algorithm"]) for r in local] == [
+        (0, "g1"), (0, "g1to3"), (1, "g1"), (1, "g1to3")]
+    assert [{k: r[k] for k in KEYS[1:]} for r in served] == [
+        {k: r[k] for k in KEYS[1:]} for r in local]
+    transfer = local[1]
+    assert transfer["run_id"] == local[0]["run_id"] and transfer["evaluations"] == 0
+    assert transfer["best_fitness"] is None and transfer["tree_size"] == local[0]["tree_size"]
+    # the same as validating trial 0's best on three robots by hand
+    source = method_of(ExperimentConfig.model_validate(run.experiment))
+    best, _ = source.best(source.loads(run.engine_state))
+    team = method_of(config.cells()[1].trial(config, 0))
+    expected = validate(team.controller(best), team.scenario, 4).summary()["success_rate"]
+    assert transfer["success_rate"] == expected
