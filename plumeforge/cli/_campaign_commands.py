@@ -52,7 +52,7 @@ def campaign_run(
 
     from common.campaign import write_campaign_report
     from plumeforge.local import local_coordinator
-    from services.campaigns import CampaignProgress, evolved_runs, run_campaign
+    from services.campaigns import evolved_runs, run_campaign
 
     if not local:
         raise typer.BadParameter("campaigns run with --local for now (no service route yet)",
@@ -67,9 +67,10 @@ def campaign_run(
                      TimeElapsedColumn(), console=Console(stderr=True)) as bar:
         task = bar.add_task(f"{config.name}: runs", total=total, rate="-", eta="-")
 
-        def show(p: CampaignProgress) -> None:
-            eta = "-" if p.eta_s is None else f"{p.eta_s / 60:.1f} min"
-            bar.update(task, completed=p.done, rate=f"{p.evaluations_per_s:.0f}", eta=eta)
+        def show(p: dict[str, Any]) -> None:
+            rate = "-" if p["evaluations_per_s"] is None else f"{p['evaluations_per_s']:.0f}"
+            eta = "-" if p["eta_s"] is None else f"{p['eta_s'] / 60:.1f} min"
+            bar.update(task, completed=p["done"], rate=rate, eta=eta)
 
         rows = run_campaign(coord, config, concurrency=concurrency, on_progress=show)
     written = write_campaign_report(config, rows, out_dir)

@@ -1,6 +1,6 @@
 """Campaigns on a coordinator: every trial of every cell as a run, and their results."""
 
-from services.campaigns._manager import CampaignManager
-from services.campaigns._runner import CampaignProgress, evolved_runs, run_campaign, trial_row
+from services.campaigns._manager import CampaignManager, run_campaign
+from services.campaigns._runner import CampaignProgress, evolved_runs, trial_row
 
 __all__ = ["CampaignManager", "CampaignProgress", "evolved_runs", "run_campaign", "trial_row"]

@@ -1,4 +1,11 @@
-"""Campaigns on the service: each one a thread that keeps its trials' runs going.
+"""Campaigns on a coordinator: each one a thread that keeps its trials' runs going.
+
+The runs are submitted trial-major (trial 0 of every cell, then trial 1, ...), so a
+campaign stopped half-way has paired data for its first trials; at most `concurrency`
+runs are live at once, which keeps the worker pool busy across generation boundaries
+(one run's jobs fill the gaps while another commits) without holding hundreds of
+populations in memory. `plumeforge up` follows campaigns this way, and so does
+`campaign run --local` (:func:`run_campaign`, on a memory store).
 
 A campaign's record and the link of each run to its (cell, trial) are in the store,
 so a coordinator started after a crash re-attaches every unfinished campaign: the
@@ -30,7 +37,7 @@ from services.campaigns._runner import (
 from services.coordinator import Coordinator, CoordinatorError
 from services.store import CampaignRecord, CampaignRunRecord, StoreError
 
-__all__ = ["CampaignManager"]
+__all__ = ["CampaignManager", "run_campaign"]
 
 log = logging.getLogger("plumeforge.campaigns")
 
@@ -216,3 +223,21 @@ class CampaignManager:
         publish = self._on_event or self.coordinator.publish
         publish(kind, {"campaign_id": campaign_id, **data})
 
+
+
+def run_campaign(coordinator: Coordinator, campaign: CampaignConfig, concurrency: int = 4,
+                 on_progress: Callable[[dict[str, Any]], None] | None = None) -> list[Row]:
+    """Run a whole campaign on `coordinator` and return its rows in (trial, cell) order;
+    `on_progress` gets :meth:`CampaignManager.progress` every 0.2 s and at the end."""
+    manager = CampaignManager(coordinator, concurrency)
+    campaign_id = manager.submit(campaign).campaign_id
+    try:
+        while manager.busy():
+            if on_progress is not None:
+                on_progress(manager.progress(campaign_id))
+            time.sleep(0.2)
+        if on_progress is not None:
+            on_progress(manager.progress(campaign_id))
+        return manager.rows(campaign_id)
+    finally:
+        manager.close()

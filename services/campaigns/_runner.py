@@ -1,16 +1,9 @@
-"""Run a campaign's trials on a coordinator and collect one result row per trial.
-
-The runs are submitted trial-major (trial 0 of every cell, then trial 1, ...), so a
-campaign stopped half-way has paired data for its first trials; at most
-`concurrency` runs are live at once, which keeps the worker pool busy across
-generation boundaries (one run's jobs fill the gaps while another commits) without
-holding hundreds of populations in memory.
-"""
+"""A campaign's per-trial rows, read from the store: an evolved trial's from its run, a
+transfer trial's by validating its source run's best (docs/campaigns.md, "Metrics")."""
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,11 +11,9 @@ from common.campaign import CampaignCell, CampaignConfig
 from common.config import ExperimentConfig
 from common.controllers import validate
 from common.evolution import method_of
-from services.coordinator import Coordinator
 from services.store import GenerationRecord, Store
 
-__all__ = ["CampaignProgress", "evolved_runs", "run_campaign", "transfer_row", "transfers_of",
-           "trial_row"]
+__all__ = ["CampaignProgress", "evolved_runs", "transfer_row", "transfers_of", "trial_row"]
 
 Row = dict[str, Any]
 
@@ -48,36 +39,6 @@ class CampaignProgress:
         return (time.time() - self.started_at) / self.done * (self.total - self.done)
 
 
-def run_campaign(coordinator: Coordinator, campaign: CampaignConfig, concurrency: int = 4,
-                 on_progress: Callable[[CampaignProgress], None] | None = None) -> list[Row]:
-    """Evolve every (cell, trial) on `coordinator`; the rows in (trial, cell) order.
-
-    A run that does not finish gives a row with its status and no metrics.
-    """
-    cells = campaign.cells()
-    todo = [(cell, trial) for trial in range(campaign.trials) for cell in cells
-            if cell.source is None]
-    progress = CampaignProgress(total=len(todo))
-    live: dict[str, tuple[CampaignCell, int]] = {}
-    rows: dict[tuple[int, int], Row] = {}
-    while todo or live:
-        while todo and len(live) < max(1, concurrency):
-            cell, trial = todo.pop(0)
-            live[coordinator.submit(cell.trial(campaign, trial))] = (cell, trial)
-        run_id = _wait_any(coordinator, list(live))
-        cell, trial = live.pop(run_id)
-        rows[(trial, cell.index)] = trial_row(coordinator.store, run_id, cell, trial, campaign)
-        for transfer in transfers_of(cells, cell):
-            rows[(trial, transfer.index)] = transfer_row(coordinator.store, run_id, transfer,
-                                                         trial, campaign)
-        progress.done += 1
-        progress.failed += rows[(trial, cell.index)]["status"] != "finished"
-        progress.evaluations += rows[(trial, cell.index)]["evaluations"]
-        if on_progress is not None:
-            on_progress(progress)
-    return [rows[key] for key in sorted(rows)]
-
-
 def evolved_runs(campaign: CampaignConfig) -> int:
     """The runs a campaign evolves: its evolved cells × trials (transfers evolve none)."""
     return sum(c.source is None for c in campaign.cells()) * campaign.trials
@@ -86,16 +47,6 @@ def evolved_runs(campaign: CampaignConfig) -> int:
 def transfers_of(cells: list[CampaignCell], cell: CampaignCell) -> list[CampaignCell]:
     """The transfer cells that validate `cell`'s best controllers."""
     return [c for c in cells if c.source == cell.index]
-
-
-def _wait_any(coordinator: Coordinator, run_ids: list[str]) -> str:
-    """The first of `run_ids` that is no longer queued or running."""
-    while True:
-        for run_id in run_ids:
-            if coordinator.run(run_id).status not in ("queued", "running"):
-                coordinator.wait(run_id)  # its loop has stored everything
-                return run_id
-        coordinator.wait(run_ids[0], timeout=0.2)
 
 
 def trial_row(store: Store, run_id: str, cell: CampaignCell, trial: int,

@@ -66,7 +66,7 @@ def test_smoke_campaign_runs_pairs_its_trials_and_reports(tmp_path: Path) -> Non
 
 
 def test_campaign_mistakes_are_named(tmp_path: Path) -> None:
-    app, cli = build_app(), CliRunner()
+    app, cli = build_app(), CliRunner(env={"COLUMNS": "400"})  # no wrapped error box
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nfactors: {algorithm: [g1, g7]}\n")
     result = cli.invoke(app, ["campaign", "run", str(bad), "--local"])
