@@ -31,7 +31,7 @@ levels) with `set` changed, e.g. the thesis's G1to3, G1's controllers on three r
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -48,7 +48,7 @@ from common.config import (
 )
 
 __all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "Transfer",
-           "load_campaign", "parse_campaign"]
+           "check_comparisons", "load_campaign", "parse_campaign"]
 
 # what is measured on every trial (docs/campaigns.md), in display order, with its label
 METRICS: dict[str, str] = {
@@ -70,18 +70,32 @@ class _Model(BaseModel):
 
 class Comparison(_Model):
     """Compare the levels of `factor` within each combination of the `within` factors
-    (default: every other factor), on `metrics` (default: all of METRICS)."""
+    (default: every other factor), on `metrics` (default: every metric of the campaign's
+    kind)."""
 
     factor: str
     within: list[str] | None = None
-    metrics: list[str] = Field(default_factory=lambda: list(METRICS))
+    metrics: list[str] | None = None
 
-    @model_validator(mode="after")
-    def _known_metrics(self) -> Comparison:
-        for metric in self.metrics:
-            if metric not in METRICS:
-                raise ValueError(f"unknown metric {metric!r}; allowed: {', '.join(METRICS)}")
-        return self
+
+def check_comparisons(compare: list[Comparison], factors: Mapping[str, Any],
+                      levels: Callable[[str], list[str]], metrics: Mapping[str, str]) -> None:
+    """ValueError naming the first comparison that does not fit the campaign."""
+    for comparison in compare:
+        if comparison.factor not in factors:
+            raise ValueError(f"compare.factor {comparison.factor!r} is not a factor; "
+                             f"factors: {', '.join(factors)}")
+        if len(levels(comparison.factor)) < 2:
+            raise ValueError(f"compare.factor {comparison.factor!r} has one level: "
+                             "a comparison needs two or more")
+        others = [f for f in factors if f != comparison.factor]
+        for other in comparison.within or []:
+            if other not in others:
+                raise ValueError(f"compare.within {other!r}: not one of the other factors "
+                                 f"({', '.join(others)})")
+        for metric in comparison.metrics or []:
+            if metric not in metrics:
+                raise ValueError(f"unknown metric {metric!r}; allowed: {', '.join(metrics)}")
 
 
 Levels = list[Scalar] | dict[str, dict[str, Any]]
@@ -101,6 +115,7 @@ class CampaignConfig(_Model):
 
     name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
+    kind: Literal["evolution"] = "evolution"  # gp_benchmark: common.campaign._benchmark
     base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
     set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
     factors: dict[str, Levels]
@@ -119,25 +134,24 @@ class CampaignConfig(_Model):
             _check_levels(factor, levels)
         _check_fields("set", self.set)
         self._check_transfers()
-        for comparison in self.compare:
-            if comparison.factor not in self.factors:
-                raise ValueError(f"compare.factor {comparison.factor!r} is not a factor; "
-                                 f"factors: {', '.join(self.factors)}")
-            if len(self.level_labels(comparison.factor)) < 2:
-                raise ValueError(f"compare.factor {comparison.factor!r} has one level: "
-                                 "a comparison needs two or more")
-            others = [f for f in self.factors if f != comparison.factor]
-            for other in comparison.within or []:
-                if other not in others:
-                    raise ValueError(f"compare.within {other!r}: not one of the other factors "
-                                     f"({', '.join(others)})")
+        check_comparisons(self.compare, self.factors, self.level_labels, METRICS)
         return self
+
+    @property
+    def metrics(self) -> dict[str, str]:
+        """What a trial measures: key -> label (with its unit)."""
+        return METRICS
 
     def within(self, comparison: Comparison) -> list[str]:
         """The factors that stay fixed in each group of `comparison`."""
         if comparison.within is not None:
             return list(comparison.within)
         return [f for f in self.factors if f != comparison.factor]
+
+    def frozen(self) -> CampaignConfig:
+        """The campaign with its base experiment written out (what a report or the store
+        keeps, so it does not depend on a bundled file later)."""
+        return self.model_copy(update={"base": self.base_experiment().model_dump(mode="json")})
 
     def _check_transfers(self) -> None:
         for factor, transfers in self.transfers.items():

@@ -7,14 +7,14 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, overload
 
 import typer
 
 from plumeforge.cli._client import DEFAULT_URL, TokenOpt, UrlOpt, _call
 
 if TYPE_CHECKING:
-    from common.campaign import CampaignConfig
+    from common.campaign import AnyCampaign, BenchmarkCampaign, CampaignConfig
 
 __all__ = ["register"]
 
@@ -22,12 +22,17 @@ campaign_app = typer.Typer(help="Campaigns: cells x paired trials, statistics an
                                 "(docs/campaigns.md).", no_args_is_help=True)
 
 
-def _load(campaign: str) -> CampaignConfig:
-    from common.campaign import load_campaign
+@overload
+def _load(campaign: str) -> CampaignConfig: ...
+@overload
+def _load(campaign: str, any_kind: bool) -> AnyCampaign: ...
+def _load(campaign: str, any_kind: bool = False) -> AnyCampaign:
+    """The campaign config (an evolution campaign unless `any_kind`), or a usage error."""
+    from common.campaign import load_any_campaign, load_campaign
     from common.config import ConfigError
 
     try:
-        return load_campaign(campaign)
+        return load_any_campaign(campaign) if any_kind else load_campaign(campaign)
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err), param_hint="CAMPAIGN") from None
 
@@ -47,24 +52,53 @@ def campaign_run(
     as_json: Annotated[bool, typer.Option("--json", help="print a JSON summary last")] = False,
 ) -> None:
     """Evolve every trial of every cell, validate each trial's best, write the report."""
+    from common.campaign import BenchmarkCampaign, write_campaign_report
+
+    if not local:
+        raise typer.BadParameter("`campaign run` runs here: give --local (`campaign submit` "
+                                 "sends one to a service)", param_hint="--local")
+    config = _load(campaign, any_kind=True)
+    out_dir = out or Path("build") / "campaigns" / config.name
+    workers = max(1, processes or os.cpu_count() or 1)
+    if isinstance(config, BenchmarkCampaign):
+        rows = _run_benchmarks(config, workers)
+    else:
+        rows = _run_evolution(config, workers, concurrency)
+    written = write_campaign_report(config, rows, out_dir)
+    failed = sum(r["status"] != "finished" for r in rows)
+    typer.echo(f"{len(rows)} rows ({failed} not finished); report: {written['report.html']}")
+    if as_json:
+        typer.echo(json.dumps({"campaign": config.name, "runs": len(rows), "failed": failed,
+                               "out": str(out_dir),
+                               "files": {k: str(v) for k, v in written.items()}}))
+
+
+def _bar() -> Any:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from common.campaign import write_campaign_report
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TextColumn("{task.fields[rate]} eval/s  ETA {task.fields[eta]}"),
+                    TimeElapsedColumn(), console=Console(stderr=True))
+
+
+def _run_benchmarks(config: BenchmarkCampaign, processes: int) -> list[dict[str, Any]]:
+    from common.campaign import run_benchmark_campaign
+
+    with _bar() as bar:
+        task = bar.add_task(f"{config.name}: trials", total=len(config.cells()) * config.trials,
+                            rate="-", eta="-")
+        return run_benchmark_campaign(
+            config, processes, lambda done, total: bar.update(task, completed=done))
+
+
+def _run_evolution(config: CampaignConfig, workers: int,
+                   concurrency: int) -> list[dict[str, Any]]:
     from plumeforge.local import local_coordinator
     from services.campaigns import evolved_runs, run_campaign
-
-    if not local:
-        raise typer.BadParameter("campaigns run with --local for now (no service route yet)",
-                                 param_hint="--local")
-    config = _load(campaign)
-    out_dir = out or Path("build") / "campaigns" / config.name
-    workers = max(1, processes or os.cpu_count() or 1)
     total = evolved_runs(config)
     with local_coordinator(workers=workers, processes=workers if workers > 1 else 0) as coord, \
-            Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                     TextColumn("{task.fields[rate]} eval/s  ETA {task.fields[eta]}"),
-                     TimeElapsedColumn(), console=Console(stderr=True)) as bar:
+            _bar() as bar:
         task = bar.add_task(f"{config.name}: runs", total=total, rate="-", eta="-")
 
         def show(p: dict[str, Any]) -> None:
@@ -72,14 +106,7 @@ def campaign_run(
             eta = "-" if p["eta_s"] is None else f"{p['eta_s'] / 60:.1f} min"
             bar.update(task, completed=p["done"], rate=rate, eta=eta)
 
-        rows = run_campaign(coord, config, concurrency=concurrency, on_progress=show)
-    written = write_campaign_report(config, rows, out_dir)
-    failed = sum(r["status"] != "finished" for r in rows)
-    typer.echo(f"{len(rows)} runs ({failed} not finished); report: {written['report.html']}")
-    if as_json:
-        typer.echo(json.dumps({"campaign": config.name, "runs": len(rows), "failed": failed,
-                               "out": str(out_dir),
-                               "files": {k: str(v) for k, v in written.items()}}))
+        return run_campaign(coord, config, concurrency=concurrency, on_progress=show)
 
 
 @campaign_app.command("report")

@@ -88,11 +88,9 @@ class CampaignManager:
 
     def submit(self, config: CampaignConfig) -> CampaignRecord:
         """Store the campaign (its base experiment written out) and start its trials."""
-        frozen = config.model_copy(update={
-            "base": config.base_experiment().model_dump(mode="json")})
         now = time.time()
         record = CampaignRecord(uuid.uuid4().hex[:12], config.name,
-                                frozen.model_dump(mode="json"), "running", now, now)
+                                config.frozen().model_dump(mode="json"), "running", now, now)
         self.store.create_campaign(record)
         self._follow(record.campaign_id)
         return record

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from common.campaign import load_campaign, parse_campaign
+from common.campaign import load_any_campaign, load_campaign, parse_campaign
 from common.config import ConfigError, load_experiment
 
 
@@ -87,6 +87,10 @@ def test_every_bundled_campaign_loads_and_names_its_runs_uniquely() -> None:
 
     sizes = {}
     for path in sorted(configs_dir("campaigns").glob("*.yaml")):
+        if path.stem.startswith("ch3"):  # a gp_benchmark campaign: no runs, no names
+            bench = load_any_campaign(path.stem)
+            sizes[path.stem] = len(bench.cells()) * bench.trials
+            continue
         campaign = load_campaign(path.stem)
         cells = campaign.cells()
         evolved = [c for c in cells if c.source is None]
@@ -96,6 +100,7 @@ def test_every_bundled_campaign_loads_and_names_its_runs_uniquely() -> None:
     # the thesis's chapter-4 and chapter-5 campaigns: 9 scenarios x approaches x 30 trials
     assert sizes["ch4_methods"] == 4 * 9 * 30 and sizes["ch4_evaluations"] == 4 * 9 * 30
     assert sizes["ch4_fitness"] == 6 * 9 * 30 and sizes["ch5_teams"] == 7 * 9 * 30
+    assert sizes["ch3_benchmarks"] == 4 * 6 * 30  # 4 algorithms x 6 problems
     assert load_campaign("ch5_teams").level_labels("approach")[-3:] == [
         "G1to3", "G1to5", "G1to10"]
 
