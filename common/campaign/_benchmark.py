@@ -20,11 +20,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from common.campaign._config import (
-    Comparison,
-    _Model,
-    check_comparisons,
-)
+from common.campaign._config import Comparison, _Model, check_comparisons, within_factors
 from common.config import ConfigError, format_validation_error
 from common.gp.benchmarks import PROBLEMS, run_trial
 
@@ -88,9 +84,7 @@ class BenchmarkCampaign(_Model):
         return [str(v) for v in self.factors[factor]]
 
     def within(self, comparison: Comparison) -> list[str]:
-        if comparison.within is not None:
-            return list(comparison.within)
-        return [f for f in self.factors if f != comparison.factor]
+        return within_factors(self.factors, comparison)
 
     def frozen(self) -> BenchmarkCampaign:
         return self

@@ -48,7 +48,7 @@ from common.config import (
 )
 
 __all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "Transfer",
-           "check_comparisons", "load_campaign", "parse_campaign"]
+           "check_comparisons", "load_campaign", "parse_campaign", "within_factors"]
 
 # what is measured on every trial (docs/campaigns.md), in display order, with its label
 METRICS: dict[str, str] = {
@@ -76,6 +76,13 @@ class Comparison(_Model):
     factor: str
     within: list[str] | None = None
     metrics: list[str] | None = None
+
+
+def within_factors(factors: Mapping[str, Any], comparison: Comparison) -> list[str]:
+    """The factors that stay fixed in each group of `comparison` (default: all others)."""
+    if comparison.within is not None:
+        return list(comparison.within)
+    return [f for f in factors if f != comparison.factor]
 
 
 def check_comparisons(compare: list[Comparison], factors: Mapping[str, Any],
@@ -143,10 +150,7 @@ class CampaignConfig(_Model):
         return METRICS
 
     def within(self, comparison: Comparison) -> list[str]:
-        """The factors that stay fixed in each group of `comparison`."""
-        if comparison.within is not None:
-            return list(comparison.within)
-        return [f for f in self.factors if f != comparison.factor]
+        return within_factors(self.factors, comparison)
 
     def frozen(self) -> CampaignConfig:
         """The campaign with its base experiment written out (what a report or the store

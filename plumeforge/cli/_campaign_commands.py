@@ -42,7 +42,7 @@ def campaign_run(
     campaign: Annotated[str, typer.Argument(help="a bundled campaign (configs/campaigns: "
                                             "smoke, ...) or a YAML file")],
     local: Annotated[bool, typer.Option("--local", help="run here, without a service "
-                                        "(required for now)")] = False,
+                                        "(`campaign submit` sends it to one)")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="report directory [default: "
                                              "build/campaigns/NAME]")] = None,
     processes: Annotated[int | None, typer.Option("--processes", min=1, help="evaluating "

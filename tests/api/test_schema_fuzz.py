@@ -109,12 +109,23 @@ def _cancel(stack: Stack, run_id: str) -> None:
         c.delete(f"/api/runs/{run_id}")
 
 
-def _stop(stack: Stack, run_id: str) -> None:
-    """Cancel and delete a run the fuzzing created, so runs do not pile up (their loops cost
-    CPU, and every list of runs grows), on a thread: a cancel returns once the run's loop
-    has stopped, which takes a while, and whatever a later request finds of the run (409,
-    404, ...) is documented."""
-    CANCELS.submit(_cancel, stack, run_id)
+def _cancel_campaign(stack: Stack, campaign_id: str) -> None:
+    with contextlib.suppress(httpx.HTTPError), httpx.Client(base_url=stack.url,
+                                                           timeout=120) as c:
+        c.post(f"/api/campaigns/{campaign_id}/cancel")
+
+
+def _stop(stack: Stack, case: schemathesis.Case, response: schemathesis.Response) -> None:
+    """Cancel (and delete) a run or campaign the fuzzing created, so they do not pile up
+    (their loops cost CPU, and every list grows), on a thread: a cancel returns once the
+    loops have stopped, which takes a while, and whatever a later request finds of them
+    (409, 404, ...) is documented."""
+    if response.status_code != 201:
+        return
+    if case.operation.label == "POST /api/runs":
+        CANCELS.submit(_cancel, stack, response.json()["run_id"])
+    elif case.operation.label == "POST /api/campaigns":
+        CANCELS.submit(_cancel_campaign, stack, response.json()["campaign_id"])
 
 
 def _count(case: schemathesis.Case, response: schemathesis.Response, phase: str) -> None:
@@ -137,12 +148,12 @@ def test_every_operation(case: schemathesis.Case, fuzzed: Stack) -> None:
     _modest(case)
     response = case.call_and_validate(base_url=fuzzed.url, session=SESSION, checks=CHECKS)
     _count(case, response, "stateless")
-    if case.operation.label == "POST /api/runs" and response.status_code == 201:
-        _stop(fuzzed, response.json()["run_id"])
+    _stop(fuzzed, case, response)
 
 
 def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> None:
     created: list[str] = []
+    campaigns: list[str] = []
 
     class Workflow(schema.as_state_machine()):  # type: ignore[misc]
         rule_order_seed = SEED
@@ -159,13 +170,18 @@ def test_links_statefully(fuzzed: Stack, capsys: pytest.CaptureFixture[str]) -> 
             _count(case, response, "stateful")
             if case.operation.label == "POST /api/runs" and response.status_code == 201:
                 created.append(response.json()["run_id"])
+            if case.operation.label == "POST /api/campaigns" and response.status_code == 201:
+                campaigns.append(response.json()["campaign_id"])
 
         def teardown(self) -> None:
-            """A scenario's runs go with it, before the next scenario starts: what a step
-            finds of them must not depend on how fast a cancel was."""
+            """A scenario's runs and campaigns go with it, before the next scenario starts:
+            what a step finds of them must not depend on how fast a cancel was."""
+            for campaign_id in campaigns:
+                _cancel_campaign(fuzzed, campaign_id)
             for run_id in created:
                 _cancel(fuzzed, run_id)
             created.clear()
+            campaigns.clear()
             super().teardown()
 
     CANCELS.submit(lambda: None).result()  # the stateless runs are gone too

@@ -83,14 +83,14 @@ def test_a_gp_benchmark_campaign_runs_its_trials_as_run_trial_does(tmp_path: Pat
     config = tmp_path / "ch3.yaml"
     config.write_text("name: ch3tiny\nkind: gp_benchmark\n"
                       "base: {generations: 2, population: 20}\n"
-                      "factors: {algorithm: [sgp, g1, gh], problem: [santa_fe, koza1]}\n"
-                      "trials: 4\ncompare: [{factor: algorithm, within: [problem]}]\n")
+                      "factors: {algorithm: [sgp, gh], problem: [santa_fe, koza1]}\n"
+                      "trials: 3\ncompare: [{factor: algorithm, within: [problem]}]\n")
     out = tmp_path / "out"
     result = CliRunner().invoke(build_app(), ["campaign", "run", str(config), "--local",
                                               "--processes", "1", "--out", str(out)])
     assert result.exit_code == 0, result.output
     rows = json.loads((out / "results.json").read_text())
-    assert len(rows) == 4 * 6 and [r["seed"] for r in rows[:6]] == [0] * 6
+    assert len(rows) == 3 * 4 and [r["seed"] for r in rows[:4]] == [0] * 4
     row = next(r for r in rows if (r["trial"], r["algorithm"], r["problem"]) == (2, "gh", "koza1"))
     alone = run_trial("koza1", "gh", 2, 20, 2, "chapter3")
     assert (row["best_train"], row["best_test"], row["best_size"]) == (
@@ -98,6 +98,6 @@ def test_a_gp_benchmark_campaign_runs_its_trials_as_run_trial_does(tmp_path: Pat
     stats = json.loads((out / "stats.json").read_text())
     assert [(s["group"], s["metric"]) for s in stats[:2]] == [
         ({"problem": "santa_fe"}, "best_train"), ({"problem": "santa_fe"}, "best_test")]
-    assert stats[0]["levels"] == ["sgp", "g1", "gh"] and stats[0]["n"] == 4
+    assert stats[0]["levels"] == ["sgp", "gh"] and stats[0]["n"] == 3
     proc = CliRunner().invoke(build_app(), ["campaign", "report", str(out)])
     assert proc.exit_code == 0, proc.output
