@@ -61,6 +61,8 @@ class BenchmarkCampaign(_Model):
     first_seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
     alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
+    # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
+    wilcoxon: Literal["approx", "exact", "auto"] = "approx"
     compare: list[Comparison] = Field(default_factory=list)
 
     @model_validator(mode="after")

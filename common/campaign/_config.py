@@ -130,6 +130,8 @@ class CampaignConfig(_Model):
     first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
     alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
+    # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
+    wilcoxon: Literal["approx", "exact", "auto"] = "approx"
     compare: list[Comparison] = Field(default_factory=list)
     transfers: dict[str, dict[str, Transfer]] = Field(default_factory=dict)
 

@@ -44,7 +44,7 @@ def analyse_campaign(campaign: AnyCampaign,
                                  metrics=comparison.metrics or list(campaign.metrics),
                                  levels=campaign.level_labels(comparison.factor),
                                  alpha=campaign.alpha, normality=campaign.normality,
-                                 seed=campaign.first_seed)
+                                 seed=campaign.first_seed, wilcoxon=campaign.wilcoxon)
     return analyses
 
 

@@ -60,6 +60,7 @@ class GroupAnalysis:
     medians: dict[str, float] = field(default_factory=dict)
     median_ci: dict[str, tuple[float, float]] = field(default_factory=dict)  # bootstrap 95%
     notes: list[str] = field(default_factory=list)
+    wilcoxon_method: str = "approx"  # how Wilcoxon p-values were computed (_stats)
     omnibus_statistic: float | None = None  # Friedman's chi-squared or the ANOVA's F
 
     def to_dict(self) -> dict[str, Any]:

@@ -36,6 +36,10 @@ from common.campaign._results import GroupAnalysis, PairwiseResult
 __all__ = ["analyse", "analyse_rows"]
 
 NORMALITY_TESTS = ("ks", "lilliefors", "shapiro")
+# the Wilcoxon p-value: "approx" is the normal approximation without continuity correction,
+# the thesis's (its Table 3.10 gives 1.73e-06 for 30 pairs all of one sign, which is that
+# z = 4.78; the exact p is 1.86e-09); "exact" and "auto" are scipy's methods
+WILCOXON_METHODS = ("approx", "exact", "auto")
 MIN_TRIALS = 3  # fewer paired trials than this: no test is run
 BOOTSTRAP_RESAMPLES = 2000
 ZERO_DIFFERENCES = "all differences are zero"
@@ -49,7 +53,7 @@ Matrix = NDArray[np.float64]  # trials × levels, aligned by trial
 def analyse(samples: Mapping[str, Sequence[float | None]], *, comparison: str,
             group: Mapping[str, str], metric: str, alpha: float = 0.05,
             normality: str = "ks", seed: int = 0,
-            parametric: bool | None = None) -> GroupAnalysis:
+            parametric: bool | None = None, wilcoxon: str = "approx") -> GroupAnalysis:
     """The decision procedure on one group: `samples` maps each level (in order) to its
     per-trial values, aligned by trial index.
 
@@ -65,25 +69,26 @@ def analyse(samples: Mapping[str, Sequence[float | None]], *, comparison: str,
     tests.
     """
     _check_normality(normality)
+    _check_wilcoxon(wilcoxon)
     levels, data, notes = _paired(samples)
     medians, median_ci = _medians(levels, data, seed)
     described: dict[str, Any] = dict(
         comparison=comparison, group=dict(group), metric=metric, levels=levels,
         n=data.shape[0], alpha=alpha, normality_test=normality,
         alpha_adjusted=alpha / _pair_count(len(levels)), medians=medians,
-        median_ci=median_ci, notes=notes)
+        median_ci=median_ci, notes=notes, wilcoxon_method=wilcoxon)
     if data.shape[0] < MIN_TRIALS:
         notes.append(f"{data.shape[0]} paired trials left, fewer than {MIN_TRIALS}: "
                      "no test was run")
         return GroupAnalysis(normality_p={}, all_normal=False, levene_p=None,
                              omnibus_test=None, omnibus_p=None, omnibus_significant=False,
                              **described)
-    return GroupAnalysis(**_tests(levels, data, alpha, normality, parametric, notes),
+    return GroupAnalysis(**_tests(levels, data, alpha, normality, parametric, wilcoxon, notes),
                          **described)
 
 
 def _tests(levels: list[str], data: Matrix, alpha: float, normality: str,
-           parametric: bool | None, notes: list[str]) -> dict[str, Any]:
+           parametric: bool | None, wilcoxon: str, notes: list[str]) -> dict[str, Any]:
     """Steps 1-5 of the procedure: GroupAnalysis's fields of the tests."""
     normality_p = {level: _normality_p(data[:, j], normality, level, notes)
                    for j, level in enumerate(levels)}
@@ -95,7 +100,14 @@ def _tests(levels: list[str], data: Matrix, alpha: float, normality: str,
     return dict(normality_p=normality_p, all_normal=all_normal, levene_p=levene_p,
                 omnibus_test=omnibus_test, omnibus_statistic=omnibus_statistic,
                 omnibus_p=omnibus_p, omnibus_significant=significant,
-                pairwise=_pairwise(levels, data, use_parametric, alpha) if significant else [])
+                pairwise=_pairwise(levels, data, use_parametric, alpha, wilcoxon)
+                if significant else [])
+
+
+def _check_wilcoxon(method: str) -> None:
+    if method not in WILCOXON_METHODS:
+        raise ValueError(f"wilcoxon={method!r}: allowed values are "
+                         f"{', '.join(repr(m) for m in WILCOXON_METHODS)}")
 
 
 def _check_normality(normality: str) -> None:
@@ -226,11 +238,11 @@ def _rm_anova(levels: list[str], data: Matrix) -> tuple[float, float]:
     return float(row["F Value"]), float(row["Pr > F"])
 
 
-def _pairwise(levels: list[str], data: Matrix, parametric: bool,
-              alpha: float) -> list[PairwiseResult]:
+def _pairwise(levels: list[str], data: Matrix, parametric: bool, alpha: float,
+              wilcoxon: str) -> list[PairwiseResult]:
     """Every pair (i < j, in level order): its paired test, Bonferroni's reading and A12."""
     pairs = [(i, j) for i in range(len(levels)) for j in range(i + 1, len(levels))]
-    tests = [_paired_test(data[:, i], data[:, j], parametric) for i, j in pairs]
+    tests = [_paired_test(data[:, i], data[:, j], parametric, wilcoxon) for i, j in pairs]
     adjusted = multipletests([p for _, p, _ in tests], method="bonferroni")[1]
     alpha_adjusted = alpha / len(pairs)
     return [PairwiseResult(a=levels[i], b=levels[j],
@@ -241,13 +253,18 @@ def _pairwise(levels: list[str], data: Matrix, parametric: bool,
             for (i, j), (statistic, p, note), p_adj in zip(pairs, tests, adjusted, strict=True)]
 
 
-def _paired_test(a: Matrix, b: Matrix, parametric: bool) -> tuple[float, float, str]:
+def _paired_test(a: Matrix, b: Matrix, parametric: bool,
+                 wilcoxon: str) -> tuple[float, float, str]:
     """(statistic, two-sided p, note) of the paired t-test or of the Wilcoxon signed-rank
-    test (scipy's default zero_method "wilcox"; its two-sided statistic is the smaller
-    of the two rank sums). With every difference zero neither can run: p = 1."""
+    test (scipy's zero_method "wilcox"; its two-sided statistic is the smaller of the two
+    rank sums; `wilcoxon` picks how its p-value is computed, WILCOXON_METHODS). With every
+    difference zero neither can run: p = 1."""
     if (a == b).all():
         return math.nan, 1.0, ZERO_DIFFERENCES
-    result = stats.ttest_rel(a, b) if parametric else stats.wilcoxon(a, b)
+    if parametric:
+        result = stats.ttest_rel(a, b)
+    else:
+        result = stats.wilcoxon(a, b, method=wilcoxon, correction=False)
     return float(result.statistic), float(result.pvalue), ""
 
 
@@ -291,7 +308,7 @@ def _median_ci(x: Matrix, seed: int) -> tuple[float, float]:
 def analyse_rows(rows: Sequence[Mapping[str, Any]], *, factor: str, within: Sequence[str],
                  metrics: Sequence[str], levels: Sequence[str] | None = None,
                  alpha: float = 0.05, normality: str = "ks",
-                 seed: int = 0) -> list[GroupAnalysis]:
+                 seed: int = 0, wilcoxon: str = "approx") -> list[GroupAnalysis]:
     """`analyse` on per-trial rows: one analysis per (group, metric), groups outer (in
     first-appearance order), metrics inner.
 
@@ -314,7 +331,8 @@ def analyse_rows(rows: Sequence[Mapping[str, Any]], *, factor: str, within: Sequ
             samples = {level: [_cell(table[level].get(trial), metric) for trial in trials]
                        for level in order}
             analyses.append(analyse(samples, comparison=factor, group=group, metric=metric,
-                                    alpha=alpha, normality=normality, seed=seed))
+                                    alpha=alpha, normality=normality, seed=seed,
+                                    wilcoxon=wilcoxon))
     return analyses
 
 

@@ -48,6 +48,12 @@ SLEEP_DRUG_1 = [0.7, -1.6, -0.2, -1.2, -0.1, 3.4, 3.7, 0.8, 0.0, 2.0]
 SLEEP_DRUG_2 = [1.9, 0.8, 1.1, 0.1, -0.1, 4.4, 5.5, 1.6, 4.6, 3.4]
 
 
+def thesis_wilcoxon(a: Any, b: Any) -> Any:
+    """scipy's Wilcoxon as the procedure calls it by default (the normal approximation
+    without continuity correction, the thesis's reading)."""
+    return stats.wilcoxon(a, b, method="approx", correction=False)
+
+
 def run(samples: dict[str, Any], **kwargs: Any) -> GroupAnalysis:
     return analyse(samples, comparison="algorithm", group=GROUP, metric="m", **kwargs)
 
@@ -155,7 +161,7 @@ def test_non_parametric_path_agrees_with_scipy(make: Any) -> None:
     assert result.omnibus_p == pytest.approx(friedman.pvalue, rel=1e-12)
     assert result.omnibus_p is not None and result.omnibus_p < 0.05
     assert {p.test for p in result.pairwise} == {"wilcoxon"}
-    check_pairwise(result, samples, stats.wilcoxon)
+    check_pairwise(result, samples, thesis_wilcoxon)
     check_medians(result, samples, seed=0)
 
 
@@ -183,7 +189,7 @@ def test_unequal_variances_take_the_non_parametric_path_even_when_normal() -> No
     assert result.omnibus_significant  # two levels: the pairwise test is the test
     (pair,) = result.pairwise
     assert pair.test == "wilcoxon"
-    assert pair.p == pytest.approx(stats.wilcoxon(samples["narrow"], samples["wide"]).pvalue)
+    assert pair.p == pytest.approx(thesis_wilcoxon(samples["narrow"], samples["wide"]).pvalue)
     assert result.alpha_adjusted == 0.05
 
 
@@ -229,9 +235,10 @@ def test_wilcoxon_reproduces_rs_depression_example() -> None:
 
     The procedure's test is two-sided: p = 2 × 0.01953125 = 0.0390625 (exact, 9 pairs
     without ties), and scipy's two-sided statistic is the smaller rank sum, V = 5 (of
-    40 + 5 = 9·10/2). Both samples pass KS, so the Wilcoxon path is forced."""
+    40 + 5 = 9·10/2). Both samples pass KS, so the Wilcoxon path is forced, with R's
+    exact p-value (the procedure's default is the thesis's normal approximation)."""
     result = run({"first visit": DEPRESSION_X, "second visit": DEPRESSION_Y},
-                 parametric=False)
+                 parametric=False, wilcoxon="exact")
     (pair,) = result.pairwise
     assert pair.test == "wilcoxon" and (pair.a, pair.b) == ("first visit", "second visit")
     assert pair.statistic == 5.0
@@ -308,7 +315,7 @@ def test_one_identical_pair_among_significant_ones() -> None:
     assert result.omnibus_p is not None and result.omnibus_p < 0.05
     ab, ac, bc = result.pairwise
     assert (ab.p, ab.note, ab.a12) == (1.0, "all differences are zero", 0.5)
-    assert ac.p == pytest.approx(stats.wilcoxon(base, samples["c"]).pvalue) and ac.note == ""
+    assert ac.p == pytest.approx(thesis_wilcoxon(base, samples["c"]).pvalue) and ac.note == ""
     # the p-value of the identical pair still counts in Bonferroni's correction
     assert ac.p_adjusted == pytest.approx(3 * ac.p) and ac.significant and bc.significant
 
@@ -443,3 +450,19 @@ def test_pairs_follow_level_order() -> None:
     assert [(p.a, p.b) for p in result.pairwise] == [
         ("d", "c"), ("d", "b"), ("d", "a"), ("c", "b"), ("c", "a"), ("b", "a")]
     assert all(p.a12 < 0.5 for p in result.pairwise)  # each level is below the later ones
+
+
+def test_wilcoxon_p_values_are_the_theses_normal_approximation() -> None:
+    """Thesis Table 3.10 gives 1.73e-06 for pairs where all 30 differences have one sign
+    (e.g. SFT, G1 - SGP sizes): z = 232.5 / sqrt(30·31·61/24) = 4.78 without continuity
+    correction. The exact p of that case is 2 / 2^30 = 1.86e-09."""
+    rng = np.random.default_rng(3)
+    small = rng.uniform(20, 60, 30)
+    samples = {"g1": list(small), "sgp": list(small + rng.uniform(50, 150, 30))}
+    approx = run(samples, parametric=False)
+    assert approx.wilcoxon_method == "approx"
+    assert f"{approx.pairwise[0].p:.2e}" == "1.73e-06"
+    exact = run(samples, parametric=False, wilcoxon="exact")
+    assert exact.pairwise[0].p == pytest.approx(2 / 2**30, rel=1e-9)
+    with pytest.raises(ValueError, match="wilcoxon='normal': allowed values are"):
+        run(samples, wilcoxon="normal")
