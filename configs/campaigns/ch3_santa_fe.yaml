@@ -10,3 +10,4 @@ factors:
 trials: 30
 compare:
   - factor: algorithm
+    metrics: [best_train, mean_final_size, best_size]  # an ant trail has no test set
