@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from common.campaign._config import Comparison, _Model, check_comparisons, within_factors
+from common.campaign._config import CampaignFields, _Model, check_comparisons
 from common.config import ConfigError, format_validation_error
 from common.gp.benchmarks import PROBLEMS, run_trial
 
@@ -49,21 +49,13 @@ class BenchmarkSettings(_Model):
 _FIELDS = set(BenchmarkSettings.model_fields)
 
 
-class BenchmarkCampaign(_Model):
+class BenchmarkCampaign(CampaignFields):
     """A chapter-3 campaign: cells = the cross product of `factors` over the settings."""
 
-    name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
-    description: str = ""
     kind: Literal["gp_benchmark"]
     base: BenchmarkSettings = BenchmarkSettings()
     factors: dict[str, list[str | int]]
-    trials: Annotated[int, Field(ge=1, le=1000)] = 30
     first_seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = 0
-    alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
-    normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
-    # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
-    wilcoxon: Literal["approx", "exact", "auto"] = "approx"
-    compare: list[Comparison] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _consistent(self) -> BenchmarkCampaign:
@@ -85,8 +77,6 @@ class BenchmarkCampaign(_Model):
     def level_labels(self, factor: str) -> list[str]:
         return [str(v) for v in self.factors[factor]]
 
-    def within(self, comparison: Comparison) -> list[str]:
-        return within_factors(self.factors, comparison)
 
     def frozen(self) -> BenchmarkCampaign:
         return self

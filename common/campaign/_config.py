@@ -47,8 +47,17 @@ from common.config import (
     read_yaml_config,
 )
 
-__all__ = ["METRICS", "CampaignCell", "CampaignConfig", "Comparison", "Transfer",
-           "check_comparisons", "load_campaign", "parse_campaign", "within_factors"]
+__all__ = [
+    "METRICS",
+    "CampaignCell",
+    "CampaignConfig",
+    "CampaignFields",
+    "Comparison",
+    "Transfer",
+    "check_comparisons",
+    "load_campaign",
+    "parse_campaign",
+]
 
 # what is measured on every trial (docs/campaigns.md), in display order, with its label
 METRICS: dict[str, str] = {
@@ -76,13 +85,6 @@ class Comparison(_Model):
     factor: str
     within: list[str] | None = None
     metrics: list[str] | None = None
-
-
-def within_factors(factors: Mapping[str, Any], comparison: Comparison) -> list[str]:
-    """The factors that stay fixed in each group of `comparison` (default: all others)."""
-    if comparison.within is not None:
-        return list(comparison.within)
-    return [f for f in factors if f != comparison.factor]
 
 
 def check_comparisons(compare: list[Comparison], factors: Mapping[str, Any],
@@ -117,22 +119,35 @@ class Transfer(_Model):
     set: dict[str, Any] = Field(default_factory=dict)
 
 
-class CampaignConfig(_Model):
-    """A campaign: cells = the cross product of `factors`, each run in `trials` trials."""
+class CampaignFields(_Model):
+    """What every kind of campaign has: its name, trials, statistics and comparisons."""
 
     name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
-    kind: Literal["evolution"] = "evolution"  # gp_benchmark: common.campaign._benchmark
-    base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
-    set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
-    factors: dict[str, Levels]
     trials: Annotated[int, Field(ge=1, le=1000)] = 30
-    first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
     alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
     # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
     wilcoxon: Literal["approx", "exact", "auto"] = "approx"
     compare: list[Comparison] = Field(default_factory=list)
+
+    def within(self, comparison: Comparison) -> list[str]:
+        """The factors that stay fixed in each group of `comparison` (default: all
+        others)."""
+        if comparison.within is not None:
+            return list(comparison.within)
+        factors: Mapping[str, Any] = getattr(self, "factors")  # noqa: B009 (each kind types it)
+        return [f for f in factors if f != comparison.factor]
+
+
+class CampaignConfig(CampaignFields):
+    """A campaign: cells = the cross product of `factors`, each run in `trials` trials."""
+
+    kind: Literal["evolution"] = "evolution"  # gp_benchmark: common.campaign._benchmark
+    base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
+    set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
+    factors: dict[str, Levels]
+    first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
     transfers: dict[str, dict[str, Transfer]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
@@ -151,8 +166,6 @@ class CampaignConfig(_Model):
         """What a trial measures: key -> label (with its unit)."""
         return METRICS
 
-    def within(self, comparison: Comparison) -> list[str]:
-        return within_factors(self.factors, comparison)
 
     def frozen(self) -> CampaignConfig:
         """The campaign with its base experiment written out (what a report or the store
