@@ -56,7 +56,10 @@ def _serving(port: int) -> bool:
         return False
 
 
-def test_a_campaign_over_rest_survives_kill_9_and_equals_the_local_run(tmp_path: Path) -> None:
+def test_a_campaign_over_rest_survives_kill_9_and_equals_the_local_run(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # one run at a time, so the crash after the first trial surely leaves trials to do
+    monkeypatch.setenv("PLUMEFORGE_CAMPAIGN_CONCURRENCY", "1")
     config = tmp_path / "tiny.yaml"
     config.write_text(TINY)
     db, port, zport = tmp_path / "c.db", free_port(), free_port()
