@@ -24,6 +24,7 @@ from common.campaign._outputs import (
     load_any_campaign,
     parse_any_campaign,
     read_campaign_results,
+    with_statistics_of,
     write_campaign_report,
 )
 from common.campaign._report import rows_csv, write_report
@@ -34,5 +35,5 @@ __all__ = ["BENCHMARK_METRICS", "METRICS", "AnyCampaign", "BenchmarkCampaign",
            "BenchmarkSettings", "CampaignCell", "CampaignConfig", "Comparison",
            "GroupAnalysis", "PairwiseResult", "analyse", "analyse_campaign", "analyse_rows",
            "load_any_campaign", "load_campaign", "parse_any_campaign", "parse_campaign",
-           "read_campaign_results", "rows_csv", "run_benchmark_campaign",
+           "read_campaign_results", "rows_csv", "run_benchmark_campaign", "with_statistics_of",
            "write_campaign_report", "write_report"]

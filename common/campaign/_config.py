@@ -78,11 +78,12 @@ class _Model(BaseModel):
 
 
 class Comparison(_Model):
-    """Compare the levels of `factor` within each combination of the `within` factors
-    (default: every other factor), on `metrics` (default: every metric of the campaign's
-    kind)."""
+    """Compare the levels of `factor` (`levels`, default: all of them) within each
+    combination of the `within` factors (default: every other factor), on `metrics`
+    (default: every metric of the campaign's kind)."""
 
     factor: str
+    levels: list[str] | None = None
     within: list[str] | None = None
     metrics: list[str] | None = None
 
@@ -94,9 +95,18 @@ def check_comparisons(compare: list[Comparison], factors: Mapping[str, Any],
         if comparison.factor not in factors:
             raise ValueError(f"compare.factor {comparison.factor!r} is not a factor; "
                              f"factors: {', '.join(factors)}")
-        if len(levels(comparison.factor)) < 2:
+        labels = levels(comparison.factor)
+        if len(labels) < 2:
             raise ValueError(f"compare.factor {comparison.factor!r} has one level: "
                              "a comparison needs two or more")
+        if comparison.levels is not None:
+            unknown = [level for level in comparison.levels if level not in labels]
+            if unknown:
+                raise ValueError(f"compare.levels {unknown[0]!r}: not a level of "
+                                 f"{comparison.factor!r} ({', '.join(labels)})")
+            if len(set(comparison.levels)) < 2 or len(set(comparison.levels)) != len(
+                    comparison.levels):
+                raise ValueError("compare.levels: give two or more distinct levels")
         others = [f for f in factors if f != comparison.factor]
         for other in comparison.within or []:
             if other not in others:
@@ -126,10 +136,19 @@ class CampaignFields(_Model):
     description: str = ""
     trials: Annotated[int, Field(ge=1, le=1000)] = 30
     alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
-    normality: Literal["ks", "lilliefors", "shapiro"] = "ks"
+    normality: Literal["ks", "ks_raw", "lilliefors", "shapiro"] = "ks"
     # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
     wilcoxon: Literal["approx", "exact", "auto"] = "approx"
     compare: list[Comparison] = Field(default_factory=list)
+
+    def compared_levels(self, comparison: Comparison) -> list[str]:
+        """The levels `comparison` compares, in its order (default: the factor's)."""
+        if comparison.levels is not None:
+            return list(comparison.levels)
+        return self.level_labels(comparison.factor)
+
+    def level_labels(self, factor: str) -> list[str]:
+        raise NotImplementedError  # each kind of campaign has its own
 
     def within(self, comparison: Comparison) -> list[str]:
         """The factors that stay fixed in each group of `comparison` (default: all

@@ -16,7 +16,7 @@ from common.campaign._stats import analyse_rows
 from common.config import ConfigError, read_yaml_config
 
 __all__ = ["AnyCampaign", "analyse_campaign", "load_any_campaign", "parse_any_campaign",
-           "read_campaign_results", "write_campaign_report"]
+           "read_campaign_results", "with_statistics_of", "write_campaign_report"]
 
 AnyCampaign = CampaignConfig | BenchmarkCampaign
 
@@ -34,6 +34,23 @@ def load_any_campaign(name_or_path: str | Path) -> AnyCampaign:
     return parse_any_campaign(data, str(path))
 
 
+STATISTICS_FIELDS = ("compare", "alpha", "normality", "wilcoxon")
+
+
+def with_statistics_of(campaign: AnyCampaign, other: AnyCampaign) -> AnyCampaign:
+    """`campaign` with `other`'s statistics (its comparisons, alpha, normality and
+    Wilcoxon settings), to analyse finished trials again without running them; `other`
+    must have the same kind, factors (levels) and transfers."""
+    same = (type(other) is type(campaign) and other.factors == campaign.factors
+            and getattr(other, "transfers", None) == getattr(campaign, "transfers", None))
+    if not same:
+        raise ValueError(f"campaign {other.name!r} has other cells than {campaign.name!r} "
+                         "(kind, factors or transfers differ): only its statistics can "
+                         "change")
+    return campaign.model_copy(update={field: getattr(other, field)
+                                       for field in STATISTICS_FIELDS})
+
+
 def analyse_campaign(campaign: AnyCampaign,
                      rows: Sequence[Mapping[str, Any]]) -> list[GroupAnalysis]:
     """Every comparison of the campaign on its rows, in the config's order."""
@@ -42,7 +59,7 @@ def analyse_campaign(campaign: AnyCampaign,
         analyses += analyse_rows(rows, factor=comparison.factor,
                                  within=campaign.within(comparison),
                                  metrics=comparison.metrics or list(campaign.metrics),
-                                 levels=campaign.level_labels(comparison.factor),
+                                 levels=campaign.compared_levels(comparison),
                                  alpha=campaign.alpha, normality=campaign.normality,
                                  seed=campaign.first_seed, wilcoxon=campaign.wilcoxon)
     return analyses

@@ -48,7 +48,7 @@ class GroupAnalysis:
     levels: list[str]
     n: int
     alpha: float
-    normality_test: str  # "ks" | "lilliefors" | "shapiro"
+    normality_test: str  # "ks" | "ks_raw" | "lilliefors" | "shapiro"
     normality_p: dict[str, float]  # per level
     all_normal: bool
     levene_p: float | None

@@ -5,7 +5,7 @@ factor, so the samples of one group are paired by trial. Per group and metric
 (Macedo, PhD thesis, chapters 3-5):
 
 1. normality of each level's sample: Kolmogorov-Smirnov by default (the thesis's
-   test), Lilliefors or Shapiro-Wilk on request;
+   test), Lilliefors, Shapiro-Wilk or a KS of the raw values against N(0, 1) on request;
 2. equal variances: Levene (median-centred), informative only;
 3. with three levels or more, an omnibus test: the dependent (repeated-measures)
    ANOVA when every sample is normal and Levene does not reject, else Friedman's;
@@ -35,7 +35,7 @@ from common.campaign._results import GroupAnalysis, PairwiseResult
 
 __all__ = ["analyse", "analyse_rows"]
 
-NORMALITY_TESTS = ("ks", "lilliefors", "shapiro")
+NORMALITY_TESTS = ("ks", "ks_raw", "lilliefors", "shapiro")
 # the Wilcoxon p-value: "approx" is the normal approximation without continuity correction,
 # the thesis's (its Table 3.10 gives 1.73e-06 for 30 pairs all of one sign, which is that
 # z = 4.78; the exact p is 1.86e-09); "exact" and "auto" are scipy's methods
@@ -154,7 +154,10 @@ def _normality_p(x: Matrix, test: str, level: str, notes: list[str]) -> float:
     "ks" is the thesis's Kolmogorov-Smirnov test of the z-scored sample (mean and
     standard deviation, ddof=1, estimated from it) against the standard normal; with
     estimated parameters it is conservative, which is what Lilliefors' tables
-    correct. A constant sample is not normal (p = 0).
+    correct. "ks_raw" is scipy's `kstest(x, "norm")` on the raw sample, i.e. against
+    N(0, 1) whatever the sample's scale: it rejects nearly every sample of sizes or
+    durations, as the thesis's tables do (docs/reproduction.md); an option to follow the
+    thesis's decisions, not a normality test. A constant sample is not normal (p = 0).
     """
     if np.ptp(x) == 0:
         notes.append(f"{level}: constant sample, taken as not normal (p = 0)")
@@ -162,6 +165,8 @@ def _normality_p(x: Matrix, test: str, level: str, notes: list[str]) -> float:
     if test == "ks":
         z = (x - x.mean()) / x.std(ddof=1)
         return float(stats.kstest(z, "norm").pvalue)
+    if test == "ks_raw":
+        return float(stats.kstest(x, "norm").pvalue)
     if test == "shapiro":
         return float(stats.shapiro(x).pvalue)
     try:

@@ -15,5 +15,13 @@ factors:
   start: [corner, border, scattered]
 trials: 30
 compare:
+  # thesis 4.3 (Tables 4.16-4.21): the Infotaxis variants against the tree controllers
   - factor: approach
+    levels: [IDB, EI, G]
     within: [environment, start]
+    metrics: [success_rate, median_duration_s]
+  # thesis 4.4 (Tables 4.22-4.27): GPInfotaxis against both
+  - factor: approach
+    levels: [G, EI, GPI]
+    within: [environment, start]
+    metrics: [success_rate, median_duration_s]

@@ -23,5 +23,27 @@ transfers:
     G1to10: {from: G1, set: {robots: 10}}
 trials: 30
 compare:
+  # thesis 5.1 (Tables 5.1-5.6): one robot against its controller deployed on N
   - factor: approach
+    levels: [G1, G1to3, G1to5, G1to10]
     within: [environment, start]
+    metrics: [success_rate, median_duration_s]
+  # thesis 5.2 (Tables 5.7-5.12): a team evolved with cooperation against N copies of G1
+  # (the thesis's Wilcoxon tests these three pairs at 0.05 / 3)
+  - factor: approach
+    levels: [G3c, G1to3]
+    within: [environment, start]
+    metrics: [success_rate, median_duration_s]
+  - factor: approach
+    levels: [G5c, G1to5]
+    within: [environment, start]
+    metrics: [success_rate, median_duration_s]
+  - factor: approach
+    levels: [G10c, G1to10]
+    within: [environment, start]
+    metrics: [success_rate, median_duration_s]
+  # beyond the thesis: teams evolved without the team primitives against those with
+  - factor: approach
+    levels: [G3, G3c, G5, G5c, G10, G10c]
+    within: [environment, start]
+    metrics: [success_rate, median_duration_s]

@@ -114,15 +114,29 @@ def campaign_report(
     results: Annotated[Path, typer.Argument(help="a directory `campaign run` wrote")],
     out: Annotated[Path | None, typer.Option("--out", help="where to write [default: the "
                                              "same directory]")] = None,
+    statistics: Annotated[str | None, typer.Option(
+        "--statistics", help="a campaign (bundled name or YAML) whose comparisons, alpha, "
+        "normality and wilcoxon settings to use instead of the stored ones; its cells "
+        "must be the same")] = None,
 ) -> None:
     """Recompute the statistics and write the report again from a run's raw results."""
-    from common.campaign import read_campaign_results, write_campaign_report
+    from common.campaign import (
+        load_any_campaign,
+        read_campaign_results,
+        with_statistics_of,
+        write_campaign_report,
+    )
     from common.config import ConfigError
 
     try:
         config, rows = read_campaign_results(results)
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err), param_hint="RESULTS") from None
+    if statistics is not None:
+        try:
+            config = with_statistics_of(config, load_any_campaign(statistics))
+        except (ConfigError, ValueError) as err:
+            raise typer.BadParameter(str(err), param_hint="--statistics") from None
     written = write_campaign_report(config, rows, out or results)
     typer.echo(f"report: {written['report.html']}")
 

@@ -49,6 +49,14 @@ def test_named_overlays_fill_fields_from_the_cell() -> None:
     assert campaign.level_labels("approach") == ["G", "GPI"]
 
 
+def test_a_comparison_may_take_some_levels_in_its_own_order() -> None:
+    campaign = parse_campaign(_campaign(
+        factors={"algorithm": ["g1", "sgp", "gr"]},
+        compare=[{"factor": "algorithm", "levels": ["sgp", "g1"]}, {"factor": "algorithm"}]))
+    assert [campaign.compared_levels(c) for c in campaign.compare] == [
+        ["sgp", "g1"], ["g1", "sgp", "gr"]]
+
+
 @pytest.mark.parametrize(("fields", "needle"), [
     ({"factors": {"colour": ["red"]}}, "factors.colour: a list of values must name an "
                                        "experiment field"),
@@ -61,6 +69,10 @@ def test_named_overlays_fill_fields_from_the_cell() -> None:
     ({"factors": {"algorithm": ["g1"]}, "compare": [{"factor": "algorithm"}]},
      "compare.factor 'algorithm' has one level"),
     ({"compare": [{"factor": "algorithm", "metrics": ["speed"]}]}, "unknown metric 'speed'"),
+    ({"compare": [{"factor": "algorithm", "levels": ["g1", "gx"]}]},
+     "compare.levels 'gx': not a level of 'algorithm' (g1, sgp)"),
+    ({"compare": [{"factor": "algorithm", "levels": ["g1", "g1"]}]},
+     "compare.levels: give two or more distinct levels"),
     ({"factors": {"approach": {"X": {"infotaxis": {"params_file": "ei_{colour}"}}}}},
      "cannot fill"),
 ])

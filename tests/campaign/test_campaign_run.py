@@ -101,3 +101,25 @@ def test_a_gp_benchmark_campaign_runs_its_trials_as_run_trial_does(tmp_path: Pat
     assert stats[0]["levels"] == ["sgp", "gh"] and stats[0]["n"] == 3
     proc = CliRunner().invoke(build_app(), ["campaign", "report", str(out)])
     assert proc.exit_code == 0, proc.output
+
+    # the same trials analysed again with other statistics: only the levels asked for
+    restats = tmp_path / "restats.yaml"
+    restats.write_text(config.read_text().replace(
+        "compare: [{factor: algorithm, within: [problem]}]",
+        "normality: ks_raw\ncompare: [{factor: algorithm, levels: [gh, sgp], within: [problem],"
+        " metrics: [best_size]}]"))
+    again = tmp_path / "again"
+    proc = CliRunner().invoke(build_app(), ["campaign", "report", str(out), "--out", str(again),
+                                            "--statistics", str(restats)])
+    assert proc.exit_code == 0, proc.output
+    restated = json.loads((again / "stats.json").read_text())
+    assert [(s["group"]["problem"], s["metric"], s["levels"], s["normality_test"])
+            for s in restated] == [(p, "best_size", ["gh", "sgp"], "ks_raw")
+                                   for p in ("santa_fe", "koza1")]
+    assert json.loads((again / "results.json").read_text()) == rows
+    other = tmp_path / "other.yaml"
+    other.write_text(config.read_text().replace("[santa_fe, koza1]", "[santa_fe]"))
+    proc = CliRunner(env={"COLUMNS": "400"}).invoke(
+        build_app(), ["campaign", "report", str(out), "--statistics", str(other)])
+    assert proc.exit_code == 2 and "--statistics" in proc.output
+    assert "has other cells" in proc.output

@@ -193,16 +193,29 @@ def test_unequal_variances_take_the_non_parametric_path_even_when_normal() -> No
     assert result.alpha_adjusted == 0.05
 
 
-@pytest.mark.parametrize("normality", ["lilliefors", "shapiro"])
+@pytest.mark.parametrize("normality", ["lilliefors", "shapiro", "ks_raw"])
 def test_the_other_normality_tests_are_statsmodels_and_scipy(normality: str) -> None:
     samples = exponential_levels(seed=0)
     result = run(samples, normality=normality)
     assert result.normality_test == normality
+    expected_of = {"lilliefors": lambda v: lilliefors(v, dist="norm", pvalmethod="table")[1],
+                   "shapiro": lambda v: stats.shapiro(v).pvalue,
+                   "ks_raw": lambda v: stats.kstest(v, "norm").pvalue}
     for level, values in samples.items():
-        expected = (lilliefors(values, dist="norm", pvalmethod="table")[1]
-                    if normality == "lilliefors" else stats.shapiro(values).pvalue)
+        expected = expected_of[normality](values)
         assert result.normality_p[level] == pytest.approx(expected, rel=1e-12)
     assert not result.all_normal  # KS would have called L0 normal (p = 0.12)
+
+
+def test_ks_raw_rejects_a_normal_sample_off_the_unit_scale() -> None:
+    """The thesis's reading of KS (docs/reproduction.md): N(300, 40) sizes are "not normal"
+    against N(0, 1), though the z-scored KS keeps them normal."""
+    rng = np.random.default_rng(3)
+    samples = {"a": rng.normal(300, 40, 30), "b": rng.normal(280, 40, 30)}
+    assert run(samples).all_normal
+    raw = run(samples, normality="ks_raw")
+    assert not raw.all_normal and max(raw.normality_p.values()) < 1e-6
+    assert raw.pairwise[0].test == "wilcoxon"
 
 
 # ---------------------------------------------------------------- published examples
@@ -360,7 +373,8 @@ def test_fewer_than_three_paired_trials_run_no_test_but_give_medians() -> None:
 def test_bad_arguments_name_the_problem() -> None:
     with pytest.raises(ValueError, match=r"level 'b' has 2 values but 'a' has 3"):
         run({"a": [1, 2, 3], "b": [1, 2]})
-    with pytest.raises(ValueError, match=r"normality='anderson'.*'ks', 'lilliefors', 'shapiro'"):
+    with pytest.raises(ValueError,
+                       match=r"normality='anderson'.*'ks', 'ks_raw', 'lilliefors', 'shapiro'"):
         run({"a": [1, 2, 3], "b": [1, 2, 4]}, normality="anderson")
     with pytest.raises(ValueError, match="at least 2 levels"):
         run({"a": [1, 2, 3]})
