@@ -116,16 +116,17 @@ def write_report(out_dir: Path, *, title: str, rows: Sequence[Mapping[str, Any]]
                "stats.json": _write_json(out_dir / "stats.json",
                                          [a.to_dict() for a in analyses])}
     sections = _sections(analyses, metrics)
-    figures: dict[tuple[str, str], FigureBlock] = {}
-    for (comparison, metric), group in sections.items():
+    figures: dict[Section, FigureBlock] = {}
+    for key, group in sections.items():
+        comparison, _, metric = key
         fig = draw_figure(rows, group, label=_label(metrics, metric))
-        stem = f"figures/{_safe(comparison)}_{_safe(metric)}"
+        stem = f"figures/{_safe(_section_name(key, sections)).strip('_')}_{_safe(metric)}"
         for ext in ("png", "svg"):
             written[f"{stem}.{ext}"] = _save_figure(fig, out_dir / f"{stem}.{ext}")
-        figures[comparison, metric] = FigureBlock(
+        figures[key] = FigureBlock(
             f"{stem}.png", out_dir / f"{stem}.svg",
-            f"{_label(metrics, metric)} by {comparison}: one box per {comparison}, "
-            f"the per-trial values")
+            f"{_label(metrics, metric)} by {_section_name(key, sections)}: one box per "
+            f"{comparison}, the per-trial values")
     blocks = _report_blocks(title, description, sections, metrics, figures)
     written["report.md"] = _write_text(out_dir / "report.md", render_markdown(blocks))
     written["report.html"] = _write_text(out_dir / "report.html", render_html(title, blocks))
@@ -192,17 +193,29 @@ def _label(metrics: Mapping[str, str], metric: str) -> str:
     return metrics.get(metric, metric)
 
 
+Section = tuple[str, tuple[str, ...], str]  # (compared factor, its levels, metric)
+
+
 def _sections(analyses: Sequence[GroupAnalysis],
-              metrics: Mapping[str, str]) -> dict[tuple[str, str], list[GroupAnalysis]]:
-    """The analyses by (comparison, metric): comparisons as first seen, metrics in the
-    display order of `metrics` (then any other metric, as first seen)."""
+              metrics: Mapping[str, str]) -> dict[Section, list[GroupAnalysis]]:
+    """The analyses by (comparison, compared levels, metric): comparisons as first seen,
+    metrics in the display order of `metrics` (then any other metric, as first seen)."""
     order = {m: i for i, m in enumerate(metrics)}
-    comparisons = list(dict.fromkeys(a.comparison for a in analyses))
-    by_key: dict[tuple[str, str], list[GroupAnalysis]] = {}
+    compared = list(dict.fromkeys((a.comparison, tuple(a.levels)) for a in analyses))
+    by_key: dict[Section, list[GroupAnalysis]] = {}
     for a in analyses:
-        by_key.setdefault((a.comparison, a.metric), []).append(a)
+        by_key.setdefault((a.comparison, tuple(a.levels), a.metric), []).append(a)
     return dict(sorted(by_key.items(), key=lambda kv: (
-        comparisons.index(kv[0][0]), order.get(kv[0][1], len(order)))))
+        compared.index(kv[0][:2]), order.get(kv[0][2], len(order)))))
+
+
+def _section_name(key: Section, sections: Iterable[Section]) -> str:
+    """The compared factor, with its levels when another section compares other levels
+    of the same factor (the thesis's separate tables over one campaign)."""
+    comparison, levels, _ = key
+    if len({k[1] for k in sections if k[0] == comparison}) == 1:
+        return comparison
+    return f"{comparison} ({', '.join(levels)})"
 
 
 def group_label(group: Mapping[str, str]) -> str:
@@ -429,19 +442,19 @@ def _notes(analyses: Sequence[GroupAnalysis]) -> list[str]:
 
 
 def _report_blocks(title: str, description: str,
-                   sections: Mapping[tuple[str, str], list[GroupAnalysis]],
+                   sections: Mapping[Section, list[GroupAnalysis]],
                    metrics: Mapping[str, str],
-                   figures: Mapping[tuple[str, str], FigureBlock]) -> list[Block]:
+                   figures: Mapping[Section, FigureBlock]) -> list[Block]:
     """The report's content, in order: title, description, summaries, then per section
     its figure and tables."""
     blocks: list[Block] = [Heading(1, title)]
     blocks += [Paragraph(p.strip()) for p in re.split(r"\n\s*\n", description) if p.strip()]
     blocks.append(Heading(2, "Summary"))
-    for (_, metric), group in sections.items():
+    for (_, _, metric), group in sections.items():
         blocks.append(summary_table(group, _label(metrics, metric)))
-    for (comparison, metric), group in sections.items():
-        blocks.append(Heading(2, f"{_label(metrics, metric)} by {comparison}"))
-        blocks += [figures[comparison, metric], normality_table(group), omnibus_table(group),
+    for key, group in sections.items():
+        blocks.append(Heading(2, f"{_label(metrics, key[2])} by {_section_name(key, sections)}"))
+        blocks += [figures[key], normality_table(group), omnibus_table(group),
                    pairwise_table(group)]
         blocks += [Paragraph(s, note=True) for s in bonferroni_sentences(group)]
         notes = _notes(group)

@@ -259,6 +259,28 @@ def test_markdown_report(report: dict[str, Path]) -> None:
 
 
 
+def test_comparisons_of_other_levels_of_one_factor_get_their_own_sections(
+        tmp_path: Path, rows: list[dict[str, Any]]) -> None:
+    """The thesis's separate tables over one campaign (e.g. IDB/EI/G, then G/EI/GPI)."""
+    group = {"environment": "stable", "start": "corner"}
+    analyses = [analysis(rows, "algorithm", group, "success_rate", ["g1", "g2"]),
+                analysis(rows, "algorithm", group, "success_rate", ["g2", "gp"]),
+                analysis(rows, "start", {"environment": "stable", "algorithm": "g1"},
+                         "success_rate", STARTS)]
+    written = write_report(tmp_path, title="t", rows=rows, analyses=analyses, metrics=METRICS)
+    md = written["report.md"].read_text()
+    headings = [line for line in md.splitlines() if line.startswith("## ")]
+    assert headings == ["## Summary",
+                        "## validation success rate by algorithm (g1, g2)",
+                        "## validation success rate by algorithm (g2, gp)",
+                        "## validation success rate by start"]
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert links == ["figures/algorithm_g1_g2_success_rate.png",
+                     "figures/algorithm_g2_gp_success_rate.png",
+                     "figures/start_success_rate.png"]
+    assert "| g1 vs g2 |" in md and "| g2 vs gp |" in md and "| g1 vs gp |" not in md
+
+
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Browser]:
     with sync_playwright() as p:
