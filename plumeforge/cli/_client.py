@@ -85,9 +85,9 @@ def _load_experiment_json(experiment: str) -> dict[str, Any]:
 
 
 def _print_validation(v: dict[str, Any]) -> None:
-    typer.echo(f"success rate {v['success_rate']:.1%} on {v['instances']} instance(s)"
-               + (f", median duration {v['median_duration_s']:.1f} s"
-                  if v.get("median_duration_s") is not None else ""))
+    from plumeforge.cli._output import validation_text
+
+    typer.echo(validation_text(v))
 
 
 def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:

@@ -19,6 +19,8 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from plumeforge.cli._output import validation_text
+
 __all__ = ["run_local"]
 
 
@@ -82,9 +84,7 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
         population = population_sha256(method, state)
     typer.echo(f"best fitness {best_fitness:.6f} ({method.headline(best)}), {evolve_s:.1f} s")
     typer.echo(method.describe(method.simplified(best)))
-    typer.echo(f"validation on {exp.validation_instances} instances of {exp.environment}/"
-               f"{exp.start}: success {summary['success_rate']:.1%}, median duration "
-               f"{summary['median_duration_s']} s")
+    typer.echo(f"validation on {exp.environment}/{exp.start}: {validation_text(summary)}")
     sha = payload_sha256(best)
     if save is not None:
         method.save(save, best, best_fitness, summary["success_rate"], f"sha256 {sha}")

@@ -1,4 +1,4 @@
-"""How the bench commands print their figures."""
+"""How the commands print their figures and validations."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import typer
 
-__all__ = ["print_figures"]
+__all__ = ["print_figures", "validation_text"]
 
 
 def print_figures(result: dict[str, Any], as_json: bool) -> None:
@@ -17,3 +17,12 @@ def print_figures(result: dict[str, Any], as_json: bool) -> None:
         typer.echo(f"{key:{width}s} {value}")
     if as_json:
         typer.echo(json.dumps(result))
+
+
+def validation_text(summary: dict[str, Any]) -> str:
+    """"success rate 80.0% on 30 instance(s), median duration 212.5 s" (the duration only
+    when a search succeeded)."""
+    duration = summary.get("median_duration_s")
+    return (f"success rate {summary['success_rate']:.1%} on {summary['instances']} "
+            "instance(s)" + (f", median duration {duration:.1f} s" if duration is not None
+                             else ", no successful search"))
