@@ -127,6 +127,9 @@ def write_report(out_dir: Path, *, title: str, rows: Sequence[Mapping[str, Any]]
             f"{stem}.png", out_dir / f"{stem}.svg",
             f"{_label(metrics, metric)} by {_section_name(key, sections)}: one box per "
             f"{comparison}, the per-trial values")
+    for stale in sorted((out_dir / "figures").glob("*")):  # an earlier report's figures
+        if stale.suffix in (".png", ".svg") and f"figures/{stale.name}" not in written:
+            stale.unlink()
     blocks = _report_blocks(title, description, sections, metrics, figures)
     written["report.md"] = _write_text(out_dir / "report.md", render_markdown(blocks))
     written["report.html"] = _write_text(out_dir / "report.html", render_html(title, blocks))

@@ -280,6 +280,12 @@ def test_comparisons_of_other_levels_of_one_factor_get_their_own_sections(
                      "figures/start_success_rate.png"]
     assert "| g1 vs g2 |" in md and "| g2 vs gp |" in md and "| g1 vs gp |" not in md
 
+    # written again over the same directory with fewer comparisons: no stale figure stays
+    again = write_report(tmp_path, title="t", rows=rows, analyses=analyses[2:], metrics=METRICS)
+    figures = sorted(p.name for p in (tmp_path / "figures").iterdir())
+    assert figures == ["start_success_rate.png", "start_success_rate.svg"]
+    assert {f"figures/{name}" for name in figures} <= set(again)
+
 
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Browser]:
