@@ -8,6 +8,9 @@ base: {problem: koza1, generations: 1000, population: 500, mutation: chapter3}
 factors:
   algorithm: [sgp, g1, gr, gh]
 trials: 30
+# the thesis always went on with Friedman and Wilcoxon: its KS rejected every sample,
+# which a KS of the raw values against N(0, 1) does (docs/reproduction.md)
+normality: ks_raw
 compare:
   - factor: algorithm
     metrics: [best_train, best_test, mean_final_size, best_size]

@@ -16,6 +16,9 @@ factors:
   environment: [stable, meandering, intermittent]
   start: [corner]
 trials: 30
+# the thesis always went on with Friedman and Wilcoxon: its KS rejected every sample,
+# which a KS of the raw values against N(0, 1) does (docs/reproduction.md)
+normality: ks_raw
 compare:
   # thesis 4.3 (Tables 4.16-4.21): the Infotaxis variants against the tree controllers
   - factor: approach

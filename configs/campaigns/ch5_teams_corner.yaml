@@ -23,6 +23,9 @@ transfers:
     G1to5: {from: G1, set: {robots: 5}}
     G1to10: {from: G1, set: {robots: 10}}
 trials: 30
+# the thesis always went on with Friedman and Wilcoxon: its KS rejected every sample,
+# which a KS of the raw values against N(0, 1) does (docs/reproduction.md)
+normality: ks_raw
 compare:
   # thesis 5.1 (Tables 5.1-5.6): one robot against its controller deployed on N
   - factor: approach
