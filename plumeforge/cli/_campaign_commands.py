@@ -73,40 +73,24 @@ def campaign_run(
                                "files": {k: str(v) for k, v in written.items()}}))
 
 
-def _bar() -> Any:
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TextColumn("{task.fields[rate]} eval/s  ETA {task.fields[eta]}"),
-                    TimeElapsedColumn(), console=Console(stderr=True))
-
-
 def _run_benchmarks(config: BenchmarkCampaign, processes: int) -> list[dict[str, Any]]:
     from common.campaign import run_benchmark_campaign
+    from plumeforge.cli._output import progress
 
-    with _bar() as bar:
-        task = bar.add_task(f"{config.name}: trials", total=len(config.cells()) * config.trials,
-                            rate="-", eta="-")
-        return run_benchmark_campaign(
-            config, processes, lambda done, total: bar.update(task, completed=done))
+    with progress(f"{config.name}: trials", len(config.cells()) * config.trials,
+                  stderr=True) as update:
+        return run_benchmark_campaign(config, processes, lambda done, total: update(done, ""))
 
 
 def _run_evolution(config: CampaignConfig, workers: int,
                    concurrency: int) -> list[dict[str, Any]]:
+    from plumeforge.cli._output import progress
     from plumeforge.local import local_coordinator
     from services.campaigns import evolved_runs, run_campaign
-    total = evolved_runs(config)
     with local_coordinator(workers=workers, processes=workers if workers > 1 else 0) as coord, \
-            _bar() as bar:
-        task = bar.add_task(f"{config.name}: runs", total=total, rate="-", eta="-")
-
-        def show(p: dict[str, Any]) -> None:
-            rate = "-" if p["evaluations_per_s"] is None else f"{p['evaluations_per_s']:.0f}"
-            eta = "-" if p["eta_s"] is None else f"{p['eta_s'] / 60:.1f} min"
-            bar.update(task, completed=p["done"], rate=rate, eta=eta)
-
-        return run_campaign(coord, config, concurrency=concurrency, on_progress=show)
+            progress(f"{config.name}: runs", evolved_runs(config), stderr=True) as update:
+        return run_campaign(coord, config, concurrency=concurrency,
+                            on_progress=lambda p: update(p["done"], _progress_info(p)))
 
 
 @campaign_app.command("report")
@@ -168,21 +152,16 @@ def campaign_status(
     as_json: Annotated[bool, typer.Option("--json", help="print the last state as JSON")]
     = False,
 ) -> None:
-    """Runs done of the total, evaluations per second and ETA (a bar with --wait)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    """Runs done of the total, evaluations per second and ETA (followed with --wait)."""
+    from plumeforge.cli._output import progress
 
     state = _call(url, token, "GET", f"/api/campaigns/{campaign_id}")
-    console = Console(stderr=True)
     if wait:
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                      MofNCompleteColumn(), TextColumn("{task.fields[info]}"),
-                      console=console) as bar:
-            task = bar.add_task(f"{state['name']}: runs", total=state["progress"]["total"],
-                                info="")
+        with progress(f"{state['name']}: runs", state["progress"]["total"],
+                      stderr=True) as update:
             while True:
                 p = state["progress"]
-                bar.update(task, completed=p["done"], info=_progress_info(p))
+                update(p["done"], _progress_info(p))
                 if state["status"] != "running":
                     break
                 time.sleep(2.0)

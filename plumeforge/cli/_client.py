@@ -91,26 +91,30 @@ def _print_validation(v: dict[str, Any]) -> None:
 
 
 def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
-    """A progress bar over the run's generations until it ends; returns the final run."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
+    """Progress over the run's generations until it ends (a bar on a terminal, a line per
+    generation elsewhere, those done before it started included); returns the final run."""
+    from plumeforge.cli._output import generation_info, progress
     from services.store import FINISHED_STATUSES
 
     run_id, total = run["run_id"], run["generations"]
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("{task.fields[info]}")) as bar:
-        task = bar.add_task(f"run {run_id}", total=total, completed=run["generations_done"],
-                            info="")
+    shown = -1  # the last generation shown
+    with progress(f"run {run_id}", total) as update:
+        def show(generation: dict[str, Any]) -> None:
+            nonlocal shown
+            if generation["generation"] > shown:
+                shown = generation["generation"]
+                update(shown + 1, generation_info(generation))
+
         for kind, data in sse_events(url, run_id):
-            if kind == "open":  # subscribed: whatever happened before is in the run now
+            if kind == "open":  # subscribed: whatever happened before is in the store now
+                for generation in _call(url, token, "GET", f"/api/runs/{run_id}/generations",
+                                        params={"after": shown}):
+                    show(generation)
                 run = _call(url, token, "GET", f"/api/runs/{run_id}")
-                bar.update(task, completed=run["generations_done"])
                 if run["status"] in FINISHED_STATUSES:
                     break
             elif kind == "generation":
-                rate = data["evaluations"] / max(data["seconds"], 1e-9)
-                bar.update(task, completed=data["generation"] + 1,
-                           info=f"best {data['best_fitness']:.4f}, {rate:,.0f} evaluations/s")
+                show(data)
             elif kind == "run_status" and data["status"] in FINISHED_STATUSES:
                 break
     return run

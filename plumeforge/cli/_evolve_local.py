@@ -16,10 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from plumeforge.cli._output import validation_text
+from plumeforge.cli._output import generation_info, progress, validation_text
 
 __all__ = ["run_local"]
 
@@ -49,17 +47,11 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err), param_hint="EXPERIMENT") from None
     workers = max(1, processes or os.cpu_count() or 1)
-    console = Console(stderr=True)
     t0 = time.perf_counter()
     # one worker per process; one alone evaluates in this process (no pool to start)
     pool = workers if workers > 1 else 0
-    with local_coordinator(workers=workers, processes=pool) as coordinator, Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("best {task.fields[best]}  mean size {task.fields[size]}"),
-        TimeElapsedColumn(), console=console, transient=False,
-    ) as progress:
-        task = progress.add_task(f"{exp.name} ({workers} workers)", total=exp.generations,
-                                 best="-", size="-")
+    with local_coordinator(workers=workers, processes=pool) as coordinator, progress(
+            f"{exp.name} ({workers} workers)", exp.generations, stderr=True) as update:
         events = coordinator.subscribe()
         run_id = coordinator.submit(exp)
         while coordinator.busy():
@@ -68,9 +60,7 @@ def run_local(experiment: str, processes: int | None, as_json: bool, save: Path 
             except Exception:  # queue.Empty
                 continue
             if kind == "generation" and data["run_id"] == run_id:
-                progress.update(task, completed=data["generation"] + 1,
-                                best=f"{data['best_fitness']:.4f}",
-                                size=f"{data['mean_size']:.1f}")
+                update(data["generation"] + 1, generation_info(data))
         run = coordinator.wait(run_id)
         evolve_s = time.perf_counter() - t0
         store = coordinator.store

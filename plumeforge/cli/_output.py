@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import typer
 
-__all__ = ["print_figures", "validation_text"]
+__all__ = ["generation_info", "print_figures", "progress", "validation_text"]
 
 
 def print_figures(result: dict[str, Any], as_json: bool) -> None:
@@ -26,3 +29,45 @@ def validation_text(summary: dict[str, Any]) -> str:
     return (f"success rate {summary['success_rate']:.1%} on {summary['instances']} "
             "instance(s)" + (f", median duration {duration:.1f} s" if duration is not None
                              else ", no successful search"))
+
+
+def generation_info(generation: dict[str, Any]) -> str:
+    """What one generation record (an SSE event or a GET .../generations row) says."""
+    rate = generation["evaluations"] / max(generation["seconds"], 1e-9)
+    best, size = generation["best_fitness"], generation["mean_size"]
+    return (f"best {'-' if best is None else f'{best:.4f}'}, mean size "
+            f"{'-' if size is None else f'{size:.1f}'}, {rate:,.0f} evaluations/s")
+
+
+@contextmanager
+def progress(description: str, total: int, *, completed: int = 0,
+             stderr: bool = False) -> Iterator[Callable[[int, str], None]]:
+    """`update(done, info)` for a task of `total` steps: a rich bar on a terminal; on a
+    pipe or a file (`plumeforge watch RUN | cat`, a log), one plain line each time `done`
+    moves, e.g. "run 3f2a: 4/30  best 0.6123, ...", so nothing waits for a terminal."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=stderr)
+    if console.is_terminal:
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("{task.fields[info]}"), TimeElapsedColumn(),
+                      console=console) as bar:
+            task = bar.add_task(description, total=total, completed=completed, info="")
+
+            def advance(done: int, info: str = "") -> None:
+                bar.update(task, completed=done, info=info)
+
+            yield advance
+        return
+    stream = sys.stderr if stderr else sys.stdout
+    last = completed
+
+    def line(done: int, info: str = "") -> None:
+        nonlocal last
+        if done != last:
+            last = done
+            print(f"{description}: {done}/{total}" + (f"  {info}" if info else ""),
+                  file=stream, flush=True)
+
+    yield line

@@ -23,8 +23,11 @@ def _cli(stack: Stack, *args: str, ok: bool = True) -> subprocess.CompletedProce
 def test_submit_watch_best_validate(stack: Stack, tmp_path: Path) -> None:
     path = write_yaml(tmp_path, name="from_cli", seed=11)
     rid = _cli(stack, "submit", str(path)).stdout.strip().splitlines()[-1]
-    watched = _cli(stack, "watch", rid)
-    assert f"run {rid}: finished, 3 generation(s)" in watched.stdout
+    watched = _cli(stack, "watch", rid)  # a pipe, not a terminal: a line per generation
+    lines = watched.stdout.splitlines()
+    assert [line.split("  ")[0] for line in lines[:-1]] == [f"run {rid}: {g}/3" for g in (1, 2, 3)]
+    assert all(" evaluations/s" in line for line in lines[:-1])
+    assert lines[-1] == f"run {rid}: finished, 3 generation(s)"
     listed = json.loads(_cli(stack, "runs", "--json").stdout)
     assert {"run_id": rid, "status": "finished"}.items() <= next(
         r for r in listed if r["run_id"] == rid).items()
