@@ -93,3 +93,23 @@ def test_bench_eval_json_keys() -> None:
     for key in ("tree_stable_x_realtime", "tree_meandering_x_realtime",
                 "tree_intermittent_x_realtime", "team10_meandering_x_realtime"):
         assert result[key] > 0
+
+
+def test_a_gpinfotaxis_controller_validates_with_the_scenarios_ei_parameters() -> None:
+    """Issue 20 item 8: `validate-controller alg_4_1` needed a Python-only PlumeModel."""
+    from typer.testing import CliRunner
+
+    from plumeforge.cli import build_app
+
+    app, cli = build_app(), CliRunner(env={"COLUMNS": "400"})
+    args = ["validate-controller", "alg_4_1", "--env", "stable", "--start", "corner",
+            "--instances", "2", "--json"]
+    default = cli.invoke(app, args)
+    assert default.exit_code == 0, default.output
+    explicit = cli.invoke(app, [*args, "--infotaxis", "ei_stable_corner"])
+    assert json.loads(default.output.splitlines()[-1]) == json.loads(
+        explicit.output.splitlines()[-1])  # the default is the scenario's EI file
+    assert 0.0 <= json.loads(default.output.splitlines()[-1])["success_rate"] <= 1.0
+    missing = cli.invoke(app, [*args, "--infotaxis", "ei_nowhere"])
+    assert missing.exit_code == 2 and "--infotaxis" in missing.output
+    assert "'ei_nowhere' not found" in missing.output

@@ -17,6 +17,10 @@ if TYPE_CHECKING:
 ControllerArg = Annotated[str, typer.Argument(help="controller file or bundled name (alg_6_1)")]
 EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
 StartOpt = Annotated[str, typer.Option("--start", help="start region: corner, border, scattered")]
+InfotaxisOpt = Annotated[str | None, typer.Option(
+    "--infotaxis", help="Infotaxis parameters for a controller's Infotaxis() nodes: a file of "
+    "configs/infotaxis (ei_stable_corner, idb_meandering, ...) or a path [default: "
+    "ei_ENV_START, the scenario's EI parameters, as the thesis's GPInfotaxis (Table 4.15)]")]
 
 
 def _controller(name: str) -> tuple[PrimitiveSet, Genome]:
@@ -39,11 +43,25 @@ def _scenario(env: str, start: str, robots: int, fitness: str = "F2") -> Scenari
         raise typer.BadParameter(str(err), param_hint="--env/--start") from None
 
 
-def _compiled(pset: PrimitiveSet, genome: Genome) -> Any:
+def _compiled(pset: PrimitiveSet, genome: Genome, env: str, start: str,
+              infotaxis: str | None = None) -> Any:
+    """The controller compiled; a tree with Infotaxis() nodes gets the parameters of
+    `infotaxis` (default: the scenario's EI file), with GPI's model settings."""
+    from common.config import ConfigError, parse_experiment
     from common.controllers import ControllerCompileError, compile_controller
+    from common.evolution import plume_model_of
 
+    model = None
+    if "Infotaxis" in {pset.symbols[int(s)].name for s in genome.sym}:
+        params = infotaxis or f"ei_{Path(env).stem}_{start}"
+        try:
+            model = plume_model_of(parse_experiment(
+                {"name": "controller", "method": "gpi", "environment": env, "start": start,
+                 "infotaxis": {"params_file": params}}, f"--infotaxis {params}"))
+        except (ConfigError, ValueError) as err:
+            raise typer.BadParameter(str(err), param_hint="--infotaxis") from None
     try:
-        return compile_controller(pset, genome)
+        return compile_controller(pset, genome, model)
     except ControllerCompileError as err:
         raise typer.BadParameter(str(err), param_hint="CONTROLLER") from None
 
@@ -57,6 +75,7 @@ def simulate(
     evaluation: Annotated[int, typer.Option("--evaluation", min=1,
                                             help="evaluation number (odd: lower corner)")] = 1,
     out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
+    infotaxis: InfotaxisOpt = None,
 ) -> None:
     """Run a controller once and draw its trajectories over the plume."""
     from common.controllers import run_episode
@@ -65,7 +84,7 @@ def simulate(
 
     pset, genome = _controller(controller)
     scenario = _scenario(env, start, robots)
-    ctl = _compiled(pset, genome)
+    ctl = _compiled(pset, genome, env, start, infotaxis)
     config = scenario.environment
     inst = generate_instance(config, seed)
     poses, episode_seed = episode_start(config, start, evaluation - 1, robots,
@@ -92,13 +111,14 @@ def validate_controller(
     robots: Annotated[int, typer.Option("--robots", min=1, max=64)] = 1,
     instances: Annotated[int, typer.Option("--instances", min=1, max=10_000)] = 30,
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
+    infotaxis: InfotaxisOpt = None,
 ) -> None:
     """Validate a controller on the scenario's instances (thesis 4.2.1)."""
     from common.controllers import validate
 
     pset, genome = _controller(controller)
     scenario = _scenario(env, start, robots)
-    result = validate(_compiled(pset, genome), scenario, instances)
+    result = validate(_compiled(pset, genome, env, start, infotaxis), scenario, instances)
     summary = result.summary()
     typer.echo(f"{Path(controller).stem} on {scenario.environment.name}/{start}, "
                f"{robots} robot(s), {instances} instances")
