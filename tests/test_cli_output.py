@@ -1,7 +1,9 @@
-"""What the commands print: validations (the duration only when a search succeeded) and
-progress, which off a terminal is a plain line per step."""
+"""What the commands print: validations (the duration only when a search succeeded),
+progress (off a terminal, a plain line per step) and the listings of bundled configs."""
 
 from __future__ import annotations
+
+import json
 
 import pytest
 
@@ -34,3 +36,32 @@ def test_generation_info_reads_an_event_or_a_stored_generation() -> None:
     record = {"best_fitness": 0.61234, "mean_size": 41.25, "evaluations": 300, "seconds": 0.25}
     assert generation_info(record) == "best 0.6123, mean size 41.2, 1,200 evaluations/s"
     assert generation_info({**record, "best_fitness": None}).startswith("best -, ")
+
+
+@pytest.mark.parametrize(("kind", "folder", "suffix"), [
+    ("experiments", "experiments", ".yaml"), ("controllers", "controllers", ".txt"),
+    ("environments", "environments", ".yaml"), ("campaigns", "campaigns", ".yaml")])
+def test_listings_name_every_bundled_config_with_what_it_is(kind: str, folder: str,
+                                                            suffix: str) -> None:
+    from typer.testing import CliRunner
+
+    from common.config import configs_dir
+    from plumeforge.cli import build_app
+
+    result = CliRunner().invoke(build_app(), [kind, "--json"])
+    assert result.exit_code == 0, result.output
+    items = json.loads(result.output)
+    assert [i["name"] for i in items] == sorted(
+        p.stem for p in configs_dir(folder).glob(f"*{suffix}"))
+    assert all(i["description"] for i in items)  # every bundled file says what it is
+    text = CliRunner().invoke(build_app(), [kind]).output.splitlines()
+    assert len(text) == len(items) and text[0].startswith(items[0]["name"] + " ")
+
+
+def test_a_controllers_description_is_its_first_sentence() -> None:
+    from plumeforge.cli._listing_commands import bundled
+
+    alg = next(i for i in bundled("controllers") if i["name"] == "alg_4_1")
+    assert alg["description"] == ("Thesis Algorithm 4.1 (chapter 4): best strategy evolved by "
+                                  "GPInfotaxis in the stable environment with the corner "
+                                  "start region")

@@ -15,6 +15,7 @@ from plumeforge.cli import (
     _controller_commands,
     _gp_commands,
     _infotaxis_commands,
+    _listing_commands,
     _service_commands,
     _sim_commands,
     _worker_commands,
@@ -23,7 +24,8 @@ from plumeforge.cli import (
 __all__ = ["build_app", "main"]
 
 _MODULES = (_sim_commands, _controller_commands, _gp_commands, _infotaxis_commands,
-            _service_commands, _client, _worker_commands, _campaign_commands)
+            _service_commands, _client, _worker_commands, _campaign_commands,
+            _listing_commands)
 
 
 def build_app() -> typer.Typer:
