@@ -59,7 +59,10 @@ def describe_run(store: Any, summary: dict[str, Any]) -> str:
 
 
 def _progress(coordinator: Any, stop: threading.Event) -> None:
-    """Print each committed generation and each run's end (stderr), as they happen."""
+    """Print the runs' events (stderr) as they happen: `RunLog`'s lines."""
+    from plumeforge.cli._runlog import RunLog
+
+    log = RunLog(coordinator.store, lambda line: typer.echo(f"  {line}", err=True))
     events = coordinator.subscribe()
     try:
         while not stop.is_set():
@@ -67,12 +70,7 @@ def _progress(coordinator: Any, stop: threading.Event) -> None:
                 kind, data = events.get(timeout=0.5)
             except Exception:  # queue.Empty
                 continue
-            if kind == "generation":
-                typer.echo(f"  run {data['run_id']} generation {data['generation']}: best "
-                           f"{data['best_fitness']:.4f}, mean size {data['mean_size']:.1f}, "
-                           f"{data['seconds']:.1f} s", err=True)
-            elif kind in ("worker_joined", "worker_left"):
-                typer.echo(f"  {kind.replace('_', ' ')}: {data['worker_id']}", err=True)
+            log.event(kind, data)
     finally:
         coordinator.unsubscribe(events)
 
