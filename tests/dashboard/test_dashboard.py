@@ -295,10 +295,47 @@ def test_workers_view_shows_joins_and_leaves_live(stack: Stack, watched: Watched
 def test_every_view_fits_a_narrow_window(stack: Stack, narrow: Watched,
                                          finished_run: dict[str, Any]) -> None:
     run_id = finished_run["run_id"]
-    for route in ("#/runs", f"#/runs/{run_id}", f"#/runs/{run_id}/editor", "#/workers"):
+    for route in ("#/runs", f"#/runs/{run_id}", f"#/runs/{run_id}/editor", "#/workers",
+                  "#/campaigns"):
         page = narrow.goto(stack, route)
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= NARROW["width"], f"{route} is {width} px wide"
         if route == f"#/runs/{run_id}":
             page.wait_for_selector("#replay")
             screenshot(page, "run-narrow")
+
+
+def test_campaign_view_follows_a_campaign_to_its_report_and_csv(
+        stack: Stack, watched: Watched, api: httpx.Client) -> None:
+    config = {"name": "dash_campaign", "description": "two algorithms, three paired trials",
+              "base": experiment(name="dash", population=20, generations=2),
+              "factors": {"algorithm": ["g1", "sgp"]}, "trials": 3,
+              "compare": [{"factor": "algorithm", "metrics": ["success_rate", "best_fitness"]}]}
+    r = api.post("/api/campaigns", json=config)
+    assert r.status_code == 201, r.text
+    cid = r.json()["campaign_id"]
+    page = watched.goto(stack, "#/campaigns")
+    expect(page.locator(f"tr[data-campaign='{cid}']")).to_have_count(1)
+    page.click(f"tr[data-campaign='{cid}'] a")
+    page.wait_for_selector(f"#view[data-ready='#/campaigns/{cid}']", timeout=30_000)
+    expect(page.locator("#campaign-description")).to_have_text(config["description"])
+    # followed live to its end: every trial listed, the progress full, cancel gone
+    expect(page.locator("#view > .route")).to_have_attribute("data-status", "finished",
+                                                             timeout=240_000)
+    expect(page.locator("#trials tbody tr")).to_have_count(6)
+    expect(page.locator("[data-stat=done]")).to_have_text("6 / 6")
+    assert page.locator("#campaign-progress").get_attribute("value") == "6"
+    expect(page.locator("#cancel-campaign")).to_be_hidden()
+    # the report of all six trials: a boxplot figure per compared metric, the p-values
+    assert page.locator("#campaign-report").get_attribute("src").endswith("?trials=6")
+    frame = page.frame_locator("#campaign-report")
+    n_of_first_group = frame.locator("table").first.locator("tr").nth(1).locator("td").last
+    expect(n_of_first_group).to_have_text("3", timeout=60_000)  # 3 paired trials, not fewer
+    expect(frame.locator("svg")).to_have_count(2)
+    expect(frame.locator("tr", has_text="g1 vs sgp")).to_have_count(2)  # a table per metric
+    # the CSV link downloads the trials, one row each
+    with page.expect_download() as download:
+        page.click("#results-csv")
+    lines = Path(download.value.path()).read_text().splitlines()
+    assert len(lines) == 7 and "success_rate" in lines[0].split(",")
+    screenshot(page, "campaign")

@@ -1,11 +1,12 @@
 // plumeforge dashboard: runs, a run's live curves, controller and trajectory replay, the
-// controller editor, and workers. Plain ES modules, no build step, no third-party code.
+// controller editor, campaigns, and workers. Plain ES modules, no build step, no third-party code.
 // Everything comes from the REST API; live updates come from one EventSource (/api/events).
 // This module is the router: it reads the hash, gives the view a fresh context and tears
 // the previous one down. Each view is its own module under views/.
 import { flash } from "./api.js";
 import { el } from "./dom.js";
 import { connect, subscribe } from "./events.js";
+import { campaignView, campaignsView } from "./views/campaigns.js";
 import { editorView } from "./views/editor.js";
 import { runView } from "./views/run.js";
 import { runsView } from "./views/runs.js";
@@ -50,9 +51,12 @@ async function route() {
   }
   view.replaceChildren(root);
   delete view.dataset.ready; // set to this route once its view has rendered
-  view.dataset.view = parts[0] === "runs" && parts[1] ? (parts[2] || "run") : parts[0];
+  view.dataset.view = parts[0] === "runs" && parts[1] ? (parts[2] || "run")
+    : parts[0] === "campaigns" && parts[1] ? "campaign" : parts[0];
   try {
     if (parts[0] === "workers") await workersView(ctx);
+    else if (parts[0] === "campaigns" && parts[1]) await campaignView(ctx, parts[1]);
+    else if (parts[0] === "campaigns") await campaignsView(ctx);
     else if (parts[0] === "runs" && parts[1] && parts[2] === "editor") {
       await editorView(ctx, parts[1]);
     } else if (parts[0] === "runs" && parts[1]) await runView(ctx, parts[1]);
