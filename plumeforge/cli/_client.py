@@ -178,6 +178,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         """Validate a run's best on N instances (on the server) and print the outcome."""
         job = _call(url, token, "POST", f"/api/runs/{run_id}/validations",
                     json={"instances": instances})
+        typer.echo(f"validating the best of run {run_id} on {instances} instance(s) "
+                   f"(validation {job['validation_id']})...", err=True)
         while job["status"] == "running":
             time.sleep(0.5)
             job = _call(url, token, "GET",

@@ -56,9 +56,10 @@ def gp_benchmark(
         if as_json:
             typer.echo(json.dumps(row))
         else:
-            test = "" if r.best_test is None else f"  test {r.best_test:.6g}"
-            typer.echo(f"trial {i} seed {seed + i}: best train {r.best_train:.6g}{test}  "
-                       f"mean final size {r.mean_final_size:.1f}  ({r.wall_s:.1f} s)")
+            unit = "pellets left" if problem in ("santa_fe", "los_altos") else "MSE"
+            test = "" if r.best_test is None else f", test {r.best_test:.6g} {unit}"
+            typer.echo(f"trial {i} seed {seed + i}: best train {r.best_train:.6g} {unit}{test}, "
+                       f"mean final size {r.mean_final_size:.1f} nodes ({r.wall_s:.1f} s)")
     summary = {
         "problem": problem, "algorithm": algorithm, "trials": trials,
         "generations": generations, "population": population, "seed": seed,

@@ -39,8 +39,9 @@ def test_submit_watch_best_validate(stack: Stack, tmp_path: Path) -> None:
     result = json.loads(_cli(stack, "validate", rid, "--instances", "3",
                              "--json").stdout.splitlines()[-1])
     assert result["instances"] == 3 and 0.0 <= result["success_rate"] <= 1.0
-    text = _cli(stack, "validate", rid, "--instances", "3").stdout
-    assert f"success rate {result['success_rate']:.1%} on 3 instance(s)" in text
+    proc = _cli(stack, "validate", rid, "--instances", "3")
+    assert f"success rate {result['success_rate']:.1%} on 3 instance(s)" in proc.stdout
+    assert f"validating the best of run {rid} on 3 instance(s)" in proc.stderr  # not silent
 
 
 def test_workers_and_errors(stack: Stack, tmp_path: Path) -> None:
