@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from plumeforge.cli._output import print_figures
+from plumeforge.cli._output import FIGURE_HELP, print_figures
 
 if TYPE_CHECKING:
     from common.controllers import Scenario
@@ -74,7 +74,7 @@ def simulate(
     seed: Annotated[int, typer.Option("--seed", min=0, help="instance seed")] = 1,
     evaluation: Annotated[int, typer.Option("--evaluation", min=1,
                                             help="evaluation number (odd: lower corner)")] = 1,
-    out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("run.png"),
+    out: Annotated[Path, typer.Option("--out", help=FIGURE_HELP)] = Path("run.png"),
     infotaxis: InfotaxisOpt = None,
 ) -> None:
     """Run a controller once and draw its trajectories over the plume."""
@@ -98,9 +98,12 @@ def simulate(
     typer.echo(f"team: {'success' if res.success_any else 'failure'} (any robot), "
                f"{'success' if res.success_all else 'failure'} (all robots)")
     assert res.trajectory is not None
+    found = [int(s) for s in res.success_step if s >= 0]
+    verdict = (f"found at t = {min(found) * config.dt_s:.1f} s" if found
+               else "not found in time")
     path = plot_plume(config, seed, plume_maps(inst.tape, inst.world), inst.tape.sources, out,
                       [res.trajectory], title=f"{Path(controller).stem} on {config.name}/{start},"
-                      f" {robots} robot(s), instance {seed}")
+                      f" {robots} robot(s), instance {seed}: source {verdict}")
     typer.echo(f"wrote {path}")
 
 
@@ -127,7 +130,8 @@ def validate_controller(
         typer.echo(f"durations (s)       median {summary['median_duration_s']:.1f}, "
                    f"mean {summary['mean_duration_s']:.1f}, "
                    f"min {min(result.durations_s):.1f}, max {max(result.durations_s):.1f}")
-    typer.echo(f"diversity (m)       {summary['diversity_m']:.1f}")
+    typer.echo(f"diversity (m)       {summary['diversity_m']:.1f}  (behavioural: the mean "
+               "Euclidean distance between two searches' paths, each a vector of positions)")
     if as_json:
         typer.echo(json.dumps({**summary, "durations_s": result.durations_s}))
 

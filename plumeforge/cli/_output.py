@@ -10,7 +10,9 @@ from typing import Any
 
 import typer
 
-__all__ = ["generation_info", "print_figures", "progress", "validation_text"]
+__all__ = ["FIGURE_HELP", "generation_info", "print_figures", "progress", "validation_text"]
+
+FIGURE_HELP = "figure to write: PNG (200 dpi), SVG or PDF, by its extension"
 
 
 def print_figures(result: dict[str, Any], as_json: bool) -> None:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from plumeforge.cli._output import print_figures
+from plumeforge.cli._output import FIGURE_HELP, print_figures
 
 EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="instance seed", min=0)]
@@ -25,7 +25,7 @@ def _load(env: str):  # type: ignore[no-untyped-def]
 def plume(
     env: EnvOpt = "stable",
     seed: SeedOpt = 1,
-    out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("plume.png"),
+    out: Annotated[Path, typer.Option("--out", help=FIGURE_HELP)] = Path("plume.png"),
     cell: Annotated[float, typer.Option("--cell", help="map cell size (m)", min=0.05)] = 0.5,
 ) -> None:
     """Picture of an instance's time-averaged concentration and detection frequency."""
@@ -46,7 +46,7 @@ def demo(
     seed: SeedOpt = 1,
     start: Annotated[str, typer.Option("--start", help="start region")] = "corner",
     robots: Annotated[int, typer.Option("--robots", min=1, max=64)] = 3,
-    out: Annotated[Path, typer.Option("--out", help="PNG to write")] = Path("demo.png"),
+    out: Annotated[Path, typer.Option("--out", help=FIGURE_HELP)] = Path("demo.png"),
 ) -> None:
     """Run the scripted surge/cast controller on one instance and draw the searches."""
     import numpy as np
@@ -56,13 +56,14 @@ def demo(
 
     config = _load(env)
     inst = generate_instance(config, seed)
-    trajectories = []
+    trajectories, found = [], 0
     for evaluation in range(2):  # odd and even evaluations: both corners
         rng = np.random.default_rng([seed, evaluation])
         poses = start_poses(config, start, evaluation, robots, rng)
         success, final, traj = surge_cast_episode(inst.tape, inst.world, poses,
                                                   config.n_steps, True)
         trajectories.append(traj)
+        found += int(np.sum(success >= 0))
         for r in range(robots):
             d = float(np.min(np.hypot(*(final[r, :2] - inst.tape.sources).T)))
             outcome = (f"found the source at t = {success[r] * config.dt_s:.1f} s"
@@ -70,7 +71,9 @@ def demo(
             typer.echo(f"evaluation {evaluation + 1}, robot {r + 1}: {outcome}")
     maps = plume_maps(inst.tape, inst.world)
     path = plot_plume(config, seed, maps, inst.tape.sources, out, trajectories,
-                      title=f"surge/cast on {config.name} (seed {seed}), {start} starts")
+                      title=f"surge/cast on {config.name} (seed {seed}), {start} starts: "
+                      f"2 evaluations overlaid (robot k has one colour in both), the source "
+                      f"found by {found} of {2 * robots} searches")
     typer.echo(f"wrote {path}")
 
 
