@@ -4,21 +4,30 @@ import { el } from "./dom.js";
 
 export const ACTIVE = ["queued", "running"];
 
-/** The run's three buttons; `after` runs once an action was accepted. */
+/** The run's three buttons; `after` runs once an action was accepted. The buttons stay
+ * the same elements for the page's life: `.update(run)` only sets which are enabled, so a
+ * click is never lost to a re-render between generations. */
 export function controlButtons(run, after) {
+  let current = run;
   const act = (action) => async () => {
     try {
-      await api(`/api/runs/${run.run_id}/${action}`, { method: "POST" });
-      flash(`${action} sent to run ${run.name}`, "info");
+      await api(`/api/runs/${current.run_id}/${action}`, { method: "POST" });
+      flash(`${action} sent to run ${current.name}`, "info");
       await after?.();
     } catch (err) { flash(`${action} refused: ${err.message}`); }
   };
-  return el("span", { class: "actions" },
-    el("button", { onclick: act("pause"), disabled: !ACTIVE.includes(run.status),
-                   "data-action": "pause" }, "Pause"),
-    el("button", { onclick: act("resume"), disabled: run.status !== "paused",
-                   "data-action": "resume" }, "Resume"),
-    el("button", { onclick: act("cancel"),
-                   disabled: ![...ACTIVE, "paused"].includes(run.status),
-                   "data-action": "cancel" }, "Cancel"));
+  const button = (action, label) => el("button", { onclick: act(action),
+                                                   "data-action": action }, label);
+  const pause = button("pause", "Pause");
+  const resume = button("resume", "Resume");
+  const cancel = button("cancel", "Cancel");
+  const box = el("span", { class: "actions" }, pause, resume, cancel);
+  box.update = (r) => {
+    current = r;
+    pause.disabled = !ACTIVE.includes(r.status);
+    resume.disabled = r.status !== "paused";
+    cancel.disabled = ![...ACTIVE, "paused"].includes(r.status);
+  };
+  box.update(run);
+  return box;
 }

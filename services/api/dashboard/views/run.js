@@ -63,14 +63,16 @@ export async function runView(ctx, runId) {
     el("section", { class: "card" }, el("h2", {}, "Validation"), validationBox));
 
   let workers = await liveWorkers(); // re-read on worker events only
+  const heading = el("h1", {});
+  const controls = controlButtons(run, () => refreshRun());
+  head.replaceChildren(heading, el("p", { class: "muted" }, `${method.title} · `
+    + `${exp.environment} / ${exp.start} · ${exp.robots} robot(s) · ${exp.fitness} × `
+    + `${exp.evaluations} evaluations · population ${exp.population} · seed ${run.seed}`
+    + ` · run ${run.run_id}`), controls);
   function renderHead() {
     const last = gens[gens.length - 1];
-    head.replaceChildren(el("h1", {}, `${run.name} `, statusBadge(run.status)),
-      el("p", { class: "muted" }, `${method.title} · `
-        + `${exp.environment} / ${exp.start} · ${exp.robots} robot(s) · ${exp.fitness} × `
-        + `${exp.evaluations} evaluations · population ${exp.population} · seed ${run.seed}`
-        + ` · run ${run.run_id}`),
-      controlButtons(run, refreshRun));
+    heading.replaceChildren(`${run.name} `, statusBadge(run.status));
+    controls.update(run);
     stats.replaceChildren(
       ...[["generation", `${run.generations_done} / ${run.generations}`, "generation"],
           ["best fitness", num(run.best_fitness), "best"],
