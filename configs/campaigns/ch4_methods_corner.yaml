@@ -1,6 +1,6 @@
 # ch4_methods cut to fit one session on this 2-core machine (docs/reproduction.md): the
 # three environments at the corner start, 30 trials each, but population 50 and 20
-# generations instead of the thesis's 500 and 100 (about 1/60 of its evaluations: the full
+# generations instead of the thesis's 500 and 100 (1/50 of its evaluations: the full
 # 360 runs would take about 40 hours here). G vs EI vs IDB vs GPI, F2 x 3 evaluations,
 # each trial's best validated on 30 instances.
 name: ch4_methods_corner
