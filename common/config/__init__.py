@@ -32,7 +32,7 @@ from common.config._loading import (
     read_yaml_config,
     with_overrides,
 )
-from common.config._paths import ConfigError, configs_dir
+from common.config._paths import ConfigError, bundled_files, configs_dir
 
 __all__ = [
     "INFOTAXIS_PARAMS_FORMAT",
@@ -49,6 +49,7 @@ __all__ = [
     "SensorConfig",
     "SourceConfig",
     "WindConfig",
+    "bundled_files",
     "configs_dir",
     "environment_names",
     "environments_dir",

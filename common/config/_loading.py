@@ -11,7 +11,7 @@ from pydantic import ValidationError
 
 from common.config._environment import EnvironmentConfig
 from common.config._experiment import ExperimentConfig, resolve_params_file
-from common.config._paths import ConfigError, configs_dir
+from common.config._paths import ConfigError, bundled_files, configs_dir
 
 __all__ = [
     "environment_names",
@@ -33,7 +33,7 @@ def environments_dir() -> Path:
 
 def environment_names() -> list[str]:
     """Names of the bundled environments (file stems)."""
-    return sorted(p.stem for p in environments_dir().glob("*.yaml"))
+    return [p.stem for p in bundled_files("environments")]
 
 
 def format_validation_error(err: ValidationError, source: str) -> str:
@@ -89,7 +89,7 @@ def read_yaml_config(name_or_path: str | Path, kind: str) -> tuple[Path, dict[st
     if not path.suffix:
         path = configs_dir(kind) / f"{name_or_path}.yaml"
         if not path.is_file():
-            bundled = ", ".join(sorted(p.stem for p in configs_dir(kind).glob("*.yaml")))
+            bundled = ", ".join(p.stem for p in bundled_files(kind))
             raise ConfigError(f"unknown {label} {str(name_or_path)!r}; bundled: {bundled}")
     if not path.is_file():
         raise ConfigError(f"{label} file {str(path)!r} does not exist")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["ConfigError", "configs_dir"]
+__all__ = ["ConfigError", "bundled_files", "configs_dir"]
 
 
 class ConfigError(ValueError):
@@ -28,3 +28,8 @@ def configs_dir(kind: str) -> Path:
         if candidate.is_dir():
             return candidate
     raise ConfigError(f"configs/{kind} not found next to the installed package")
+
+
+def bundled_files(kind: str, suffix: str = ".yaml") -> list[Path]:
+    """The bundled configs of `kind` (files of configs/<kind> ending in `suffix`), by name."""
+    return sorted(configs_dir(kind).glob(f"*{suffix}"))

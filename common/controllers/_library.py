@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from common.config import configs_dir
+from common.config import bundled_files, configs_dir
 from common.controllers._statements import ControllerSyntaxError
 from common.controllers._text import parse_controller
 from common.gp import Genome, PrimitiveSet, osl_primitives, render
@@ -44,7 +44,7 @@ def controllers_dir() -> Path:
 
 def controller_names() -> list[str]:
     """Names of the bundled controllers (file stems, e.g. ``alg_6_1``)."""
-    return sorted(p.stem for p in controllers_dir().glob("*.txt"))
+    return [p.stem for p in bundled_files("controllers", ".txt")]
 
 
 def primitives_of(text: str, source: str = "<text>") -> PrimitiveSet:

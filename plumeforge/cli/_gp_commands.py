@@ -34,7 +34,7 @@ def gp_benchmark(
     The same --seed gives every algorithm the same trial seeds (and the same
     regression datasets), as the thesis's paired comparisons need.
     """
-    from common.gp.benchmarks import run_trial
+    from common.gp.benchmarks import REGRESSION_TARGETS, run_trial
 
     _choice(problem, _PROBLEMS, "--problem")
     _choice(algorithm, _ALGORITHMS, "--algorithm")
@@ -56,7 +56,7 @@ def gp_benchmark(
         if as_json:
             typer.echo(json.dumps(row))
         else:
-            unit = "pellets left" if problem in ("santa_fe", "los_altos") else "MSE"
+            unit = "MSE" if problem in REGRESSION_TARGETS else "pellets left"
             test = "" if r.best_test is None else f", test {r.best_test:.6g} {unit}"
             typer.echo(f"trial {i} seed {seed + i}: best train {r.best_train:.6g} {unit}{test}, "
                        f"mean final size {r.mean_final_size:.1f} nodes ({r.wall_s:.1f} s)")

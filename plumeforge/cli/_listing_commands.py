@@ -25,11 +25,11 @@ def bundled(kind: str) -> list[dict[str, Any]]:
     else the file's first comment line)."""
     import yaml
 
-    from common.config import configs_dir
+    from common.config import bundled_files
 
     folder, suffix, _ = _KINDS[kind]
     out = []
-    for path in sorted(configs_dir(folder).glob(f"*{suffix}")):
+    for path in bundled_files(folder, suffix):
         text = path.read_text()
         data = yaml.safe_load(text) if suffix == ".yaml" else None
         description = data.get("description") if isinstance(data, dict) else None

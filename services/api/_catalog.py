@@ -12,7 +12,7 @@ from common.config import (
     ConfigError,
     EnvironmentConfig,
     ExperimentConfig,
-    configs_dir,
+    bundled_files,
     environment_names,
     load_environment,
     load_experiment,
@@ -83,7 +83,7 @@ class Catalog:
 
     @staticmethod
     def experiment_names() -> list[str]:
-        return sorted(p.stem for p in configs_dir("experiments").glob("*.yaml"))
+        return [p.stem for p in bundled_files("experiments")]
 
     def experiments(self) -> list[dict[str, Any]]:
         """Every bundled experiment with what a list needs to tell them apart."""
