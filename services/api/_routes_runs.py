@@ -23,6 +23,7 @@ from services.api._schemas import (
     ExperimentIn,
     RunOut,
     RunPage,
+    RunPatch,
     ValidationRequest,
     clean,
     generation_out,
@@ -75,10 +76,15 @@ def list_runs(request: Request,
               status: Annotated[str | None, Query(max_length=32, description="one of "
                                                   f"{', '.join(RUN_STATUSES)}; empty or absent: "
                                                   "every run")] = None,
+              tag: Annotated[str | None, Query(max_length=32, description="only runs with "
+                                               "this tag; empty or absent: every run")] = None,
               offset: Annotated[int, Query(ge=0, le=MAX_INDEX)] = 0,
               limit: Annotated[int, Query(ge=1, le=1000)] = 100) -> RunPage:
-    total, runs = _runs(request).list_runs(empty_is_none(status), offset, limit)
-    return RunPage(total=total, offset=offset, limit=limit, runs=[run_out(r) for r in runs])
+    svc = _runs(request)
+    total, runs = svc.list_runs(empty_is_none(status), offset, limit, empty_is_none(tag))
+    validations = svc.final_validations()
+    return RunPage(total=total, offset=offset, limit=limit,
+                   runs=[run_out(r, validations.get(r.run_id)) for r in runs])
 
 
 @router.get("/{run_id}", response_model=RunOut, responses={
@@ -86,7 +92,19 @@ def list_runs(request: Request,
     **links(200, "the run", **run_links("generations", "best_of_run", "trajectories",
                                         run_id=THIS_RUN))})
 def get_run(request: Request, run_id: RunId) -> RunOut:
-    return run_out(_runs(request).get_run(run_id))
+    svc = _runs(request)
+    return run_out(svc.get_run(run_id), svc.final_validations(run_id).get(run_id))
+
+
+@router.patch("/{run_id}", response_model=RunOut, responses={
+    **errors(*READING, 404, 422), **links(200, "the run, relabelled", **run_links("get_run"))})
+def patch_run(request: Request, run_id: RunId,
+              patch: Annotated[RunPatch, Body(openapi_examples={
+                  "tags": {"summary": "label a run", "value": {"tags": ["baseline", "g1"]}}})]
+              ) -> RunOut:
+    """Replace the run's tags (at any state of the run); filter with GET /api/runs?tag=."""
+    svc = _runs(request)
+    return run_out(svc.set_tags(run_id, patch.tags), svc.final_validations(run_id).get(run_id))
 
 
 CONTROL = errors(*CHANGING, 404, 409, 422)

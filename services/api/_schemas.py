@@ -17,10 +17,17 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from common.config import ExperimentConfig, InfotaxisSettings, resolve_params_file
 from common.evolution import method_class
-from services.store import GenerationRecord, RunRecord, TrajectoryRecord
+from services.store import (
+    MAX_TAGS,
+    TAG_PATTERN,
+    GenerationRecord,
+    RunRecord,
+    TrajectoryRecord,
+)
 
 __all__ = ["MAX_INDEX", "ErrorBody", "ExperimentIn", "MethodView", "Problem", "RunOut", "RunPage",
-           "ValidationRequest", "clean", "finite", "generation_out", "run_out", "trajectory_out"]
+           "RunPatch", "ValidationRequest", "clean", "finite", "generation_out", "run_out",
+           "trajectory_out"]
 
 MAX_INDEX = 2**31 - 1  # generations, indices, offsets: beyond any run, inside every store
 Label = Annotated[str, Field(min_length=1, max_length=64)]
@@ -97,6 +104,20 @@ class RunOut(BaseModel):
     message: str
     experiment: dict[str, Any]
     method: MethodView
+    tags: list[str] = Field(description="the run's labels (PATCH /api/runs/{run_id})")
+    validation: dict[str, Any] | None = Field(
+        None, description="the summary of the run's stored final validation (success_rate, "
+        "its 95 % Wilson interval, instances, durations, generation); null until it has one")
+
+
+class RunPatch(BaseModel):
+    """What a client may change of a run: its labels."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    tags: list[Annotated[str, Field(pattern=TAG_PATTERN)]] = Field(
+        max_length=MAX_TAGS, description=f"the run's labels, replacing the old ones: at most "
+        f"{MAX_TAGS}, each 1..32 letters, digits or . _ : - (repeats are dropped)")
 
 
 class RunPage(BaseModel):
@@ -125,13 +146,15 @@ def finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
-def run_out(run: RunRecord) -> RunOut:
+def run_out(run: RunRecord, validation: dict[str, Any] | None = None) -> RunOut:
+    """A run as the API shows it; `validation`: its stored final validation's summary."""
     return RunOut(run_id=run.run_id, name=run.name, status=run.status, seed=run.seed,
                   created_at=run.created_at, updated_at=run.updated_at,
                   generations_done=run.generations_done,
                   generations=int(run.experiment.get("generations", 0)),
                   best_fitness=finite(run.best_fitness), message=run.message,
-                  experiment=run.experiment, method=MethodView(**method_view(run.experiment)))
+                  experiment=run.experiment, method=MethodView(**method_view(run.experiment)),
+                  tags=run.tags, validation=clean(validation))
 
 
 def method_view(experiment: dict[str, Any]) -> dict[str, Any]:

@@ -36,6 +36,8 @@ from services.store import (
 
 __all__ = ["RunService"]
 
+_PER_INSTANCE = ("durations_s", "episodes")  # left out of a run's validation summary
+
 
 class RunService:
     """Runs, generations, individuals and trajectories over one coordinator."""
@@ -98,12 +100,30 @@ class RunService:
             loc: list[str | int] = ["body", "start"] if "start" in str(err) else ["body"]
             raise InvalidError(str(err), loc, exp.start if len(loc) > 1 else None) from None
 
-    def list_runs(self, status: Any, offset: int, limit: int) -> tuple[int, list[RunRecord]]:
+    def list_runs(self, status: Any, offset: int, limit: int,
+                  tag: str | None = None) -> tuple[int, list[RunRecord]]:
         if status is not None and status not in RUN_STATUSES:
             raise InvalidError(f"unknown status; allowed: {', '.join(RUN_STATUSES)}",
                           ["query", "status"], status)
-        runs = self.store.list_runs(status)
+        runs = [r for r in self.store.list_runs(status) if tag is None or tag in r.tags]
         return len(runs), runs[offset:offset + limit]
+
+    def final_validations(self, run_id: str | None = None) -> dict[str, dict[str, Any]]:
+        """Each run's stored final validation (the latest one stored), summarised: its
+        numbers without the per-instance lists, and the generation it validated."""
+        out: dict[str, dict[str, Any]] = {}
+        for v in self.store.list_validations(run_id):  # by run, then generation
+            out[v.run_id] = {**{k: x for k, x in v.summary.items()
+                                if k not in _PER_INSTANCE}, "generation": v.generation}
+        return out
+
+    def set_tags(self, run_id: str, tags: list[str]) -> RunRecord:
+        self.get_run(run_id)
+        try:
+            self.store.set_run_tags(run_id, tags)
+        except StoreError as err:
+            raise InvalidError(str(err), ["body", "tags"], tags) from None
+        return self.get_run(run_id)
 
     def get_run(self, run_id: str) -> RunRecord:
         try:

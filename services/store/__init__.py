@@ -5,10 +5,13 @@
 opens a store for writing (see docs/service.md, "One writer").
 """
 
+from services.store._checks import TAG_PATTERN
 from services.store._interface import (
     CAMPAIGN_STATUSES,
     FINISHED_STATUSES,
     JOB_STATES,
+    MAX_TAGS,
+    REQUESTED_STATUSES,
     RUN_STATUSES,
     TRAJECTORY_KINDS,
     CampaignRecord,
@@ -18,6 +21,8 @@ from services.store._interface import (
     IndividualRecord,
     JobRecord,
     JobState,
+    RequestedStatus,
+    RequestedValidationRecord,
     RunRecord,
     RunStatus,
     Store,
@@ -35,7 +40,10 @@ __all__ = [
     "CAMPAIGN_STATUSES",
     "FINISHED_STATUSES",
     "JOB_STATES",
+    "MAX_TAGS",
+    "REQUESTED_STATUSES",
     "RUN_STATUSES",
+    "TAG_PATTERN",
     "TRAJECTORY_KINDS",
     "CampaignRecord",
     "CampaignRunRecord",
@@ -45,6 +53,8 @@ __all__ = [
     "JobRecord",
     "JobState",
     "MemoryStore",
+    "RequestedStatus",
+    "RequestedValidationRecord",
     "RunRecord",
     "RunStatus",
     "SQLAlchemyStore",

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Iterable
 from typing import TypeVar
 
 from services.store._interface import (
     CAMPAIGN_STATUSES,
     JOB_STATES,
+    MAX_TAGS,
+    REQUESTED_STATUSES,
     RUN_STATUSES,
     TRAJECTORY_KINDS,
     CampaignRunRecord,
@@ -16,13 +19,15 @@ from services.store._interface import (
     GenerationRecord,
     IndividualRecord,
     JobRecord,
+    RequestedValidationRecord,
     RunStatus,
     StoreError,
     TrajectoryRecord,
 )
 
-__all__ = ["check_campaign_run", "check_campaign_status", "check_generation_batch",
-           "check_jobs", "check_status", "check_trajectories", "last_by_key",
+__all__ = ["TAG_PATTERN", "check_campaign_run", "check_campaign_status",
+           "check_generation_batch", "check_jobs", "check_requested", "check_status",
+           "check_tags", "check_trajectories", "last_by_key",
            "run_best", "run_in_a_campaign", "slot_taken", "wrong_generation"]
 
 K = TypeVar("K")
@@ -34,6 +39,27 @@ def check_status(status: str) -> RunStatus:
     if status not in RUN_STATUSES:
         raise StoreError(f"run status {status!r} is not one of {', '.join(RUN_STATUSES)}")
     return status
+
+
+TAG_PATTERN = r"^[A-Za-z0-9._:-]{1,32}$"
+_TAG = re.compile(TAG_PATTERN)
+
+
+def check_tags(tags: list[str]) -> list[str]:
+    """The tags without repeats (first kept), or StoreError saying what a tag may be."""
+    out = list(dict.fromkeys(tags))
+    bad = [t for t in out if not isinstance(t, str) or not _TAG.match(t)]
+    if bad:
+        raise StoreError(f"tag {bad[0]!r} is not 1..32 letters, digits or . _ : -")
+    if len(out) > MAX_TAGS:
+        raise StoreError(f"{len(out)} tags: at most {MAX_TAGS} per run")
+    return out
+
+
+def check_requested(record: RequestedValidationRecord) -> None:
+    if record.status not in REQUESTED_STATUSES:
+        raise StoreError(f"requested validation status {record.status!r} is not one of "
+                         f"{', '.join(REQUESTED_STATUSES)}")
 
 
 def check_campaign_status(status: str) -> CampaignStatus:

@@ -10,6 +10,7 @@ from services.store._interface import (
     GenerationRecord,
     IndividualRecord,
     JobRecord,
+    RequestedValidationRecord,
     RunRecord,
     TrajectoryRecord,
     ValidationRecord,
@@ -21,6 +22,7 @@ from services.store._models import (
     GenerationRow,
     IndividualRow,
     JobRow,
+    RequestedValidationRow,
     RunRow,
     TrajectoryRow,
     ValidationRow,
@@ -29,9 +31,9 @@ from services.store._models import (
 
 __all__ = [
     "campaign_of", "campaign_row", "campaign_run_of", "campaign_run_row", "generation_of",
-    "generation_row", "individual_of", "individual_row", "job_of", "job_row", "run_of",
-    "run_row", "trajectory_of", "trajectory_row", "validation_of", "validation_row",
-    "worker_of", "worker_row",
+    "generation_row", "individual_of", "individual_row", "job_of", "job_row", "requested_of",
+    "requested_row", "run_of", "run_row", "trajectory_of", "trajectory_row", "validation_of",
+    "validation_row", "worker_of", "worker_row",
 ]
 
 
@@ -49,7 +51,8 @@ def run_of(row: RunRow) -> RunRecord:
                      status=row.status,  # type: ignore[arg-type]
                      created_at=row.created_at, updated_at=row.updated_at,
                      generations_done=row.generations_done, engine_state=row.engine_state,
-                     best_fitness=row.best_fitness, message=row.message)
+                     best_fitness=row.best_fitness, message=row.message,
+                     tags=list(row.tags or []))
 
 
 def generation_row(g: GenerationRecord) -> dict[str, Any]:
@@ -115,6 +118,18 @@ def validation_row(v: ValidationRecord) -> dict[str, Any]:
 def validation_of(row: ValidationRow) -> ValidationRecord:
     return ValidationRecord(run_id=row.run_id, generation=row.generation, summary=row.summary,
                             created_at=row.created_at)
+
+
+def requested_row(r: RequestedValidationRecord) -> dict[str, Any]:
+    return _fields(r)
+
+
+def requested_of(row: RequestedValidationRow) -> RequestedValidationRecord:
+    return RequestedValidationRecord(
+        validation_id=row.validation_id, run_id=row.run_id, request=row.request,
+        source=row.source, status=row.status,  # type: ignore[arg-type]
+        created_at=row.created_at, finished_at=row.finished_at, result=row.result,
+        error=row.error)
 
 
 def campaign_row(c: CampaignRecord) -> dict[str, Any]:

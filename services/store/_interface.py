@@ -20,6 +20,8 @@ __all__ = [
     "CAMPAIGN_STATUSES",
     "FINISHED_STATUSES",
     "JOB_STATES",
+    "MAX_TAGS",
+    "REQUESTED_STATUSES",
     "RUN_STATUSES",
     "TRAJECTORY_KINDS",
     "CampaignRecord",
@@ -29,6 +31,8 @@ __all__ = [
     "IndividualRecord",
     "JobRecord",
     "JobState",
+    "RequestedStatus",
+    "RequestedValidationRecord",
     "RunRecord",
     "RunStatus",
     "Store",
@@ -48,6 +52,9 @@ TrajectoryKind = Literal["best", "validation"]
 TRAJECTORY_KINDS: tuple[TrajectoryKind, ...] = get_args(TrajectoryKind)
 CampaignStatus = Literal["running", "finished", "cancelled"]
 CAMPAIGN_STATUSES: tuple[CampaignStatus, ...] = get_args(CampaignStatus)
+MAX_TAGS = 16  # per run; each tag 1..32 characters of letters, digits and . _ : -
+RequestedStatus = Literal["running", "finished", "failed"]
+REQUESTED_STATUSES: tuple[RequestedStatus, ...] = get_args(RequestedStatus)
 
 
 class StoreError(RuntimeError):
@@ -67,6 +74,7 @@ class RunRecord:
     engine_state: bytes | None = None  # after the last committed tell (None: not started)
     best_fitness: float | None = None
     message: str = ""  # e.g. the error of a failed run
+    tags: list[str] = field(default_factory=list)  # a researcher's labels (set_run_tags)
 
 
 @dataclass(frozen=True)
@@ -138,6 +146,22 @@ class ValidationRecord:
 
 
 @dataclass(frozen=True)
+class RequestedValidationRecord:
+    """A validation a client asked for (POST /api/runs/{id}/validations): kept, so that a
+    restart neither loses a finished one nor forgets one still running."""
+
+    validation_id: str
+    run_id: str
+    request: dict[str, Any]  # what was asked: instances, and a controller or a generation
+    source: str  # what was validated, in words
+    status: RequestedStatus
+    created_at: float
+    finished_at: float | None = None
+    result: dict[str, Any] | None = None  # the validation's record once finished
+    error: str | None = None  # why it failed
+
+
+@dataclass(frozen=True)
 class CampaignRecord:
     campaign_id: str
     name: str
@@ -177,10 +201,15 @@ class Store(abc.ABC):
         """Change a run's status (and message); updates updated_at."""
 
     @abc.abstractmethod
+    def set_run_tags(self, run_id: str, tags: list[str]) -> None:
+        """Replace a run's tags (checked: see _checks.check_tags); updated_at unchanged."""
+
+    @abc.abstractmethod
     def delete_run(self, run_id: str) -> None:
         """Remove a run and everything of it (generations, individuals, trajectories,
-        validations, jobs, its campaign link) in one transaction; StoreError if unknown.
-        Workers stay, and so does its campaign, whose (cell, trial) is free again."""
+        validations, requested validations, jobs, its campaign link) in one transaction;
+        StoreError if unknown. Workers stay, and so does its campaign, whose (cell, trial) is
+        free again."""
 
     # generations ------------------------------------------------------------------
     @abc.abstractmethod
@@ -221,8 +250,17 @@ class Store(abc.ABC):
         """Store a validation summary (replacing one for the same run and generation)."""
 
     @abc.abstractmethod
-    def list_validations(self, run_id: str) -> list[ValidationRecord]:
-        """A run's validations, by generation."""
+    def list_validations(self, run_id: str | None = None) -> list[ValidationRecord]:
+        """A run's validations, by generation (None: every run's, by run then generation)."""
+
+    @abc.abstractmethod
+    def put_requested_validation(self, record: RequestedValidationRecord) -> None:
+        """Insert or replace (by validation_id) a requested validation of a known run."""
+
+    @abc.abstractmethod
+    def list_requested_validations(self, run_id: str | None = None
+                                   ) -> list[RequestedValidationRecord]:
+        """A run's requested validations, oldest first (None: every run's)."""
 
     # campaigns --------------------------------------------------------------------
     @abc.abstractmethod

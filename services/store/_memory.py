@@ -22,7 +22,9 @@ from services.store._checks import (
     check_campaign_status,
     check_generation_batch,
     check_jobs,
+    check_requested,
     check_status,
+    check_tags,
     check_trajectories,
     run_best,
     run_in_a_campaign,
@@ -36,6 +38,7 @@ from services.store._interface import (
     GenerationRecord,
     IndividualRecord,
     JobRecord,
+    RequestedValidationRecord,
     RunRecord,
     RunStatus,
     Store,
@@ -88,6 +91,7 @@ class MemoryStore(Store):
         self._individuals: dict[tuple[str, int], list[IndividualRecord]] = {}
         self._trajectories: dict[_TrajectoryKey, TrajectoryRecord] = {}
         self._validations: dict[tuple[str, int], ValidationRecord] = {}
+        self._requested: dict[str, RequestedValidationRecord] = {}
         self._jobs: dict[str, JobRecord] = {}
         self._workers: dict[str, WorkerRecord] = {}
         self._campaigns: dict[str, CampaignRecord] = {}
@@ -133,6 +137,11 @@ class MemoryStore(Store):
             self._runs[run_id] = dataclasses.replace(run, status=status, message=message,
                                                      updated_at=time.time())
 
+    def set_run_tags(self, run_id: str, tags: list[str]) -> None:
+        tags = check_tags(tags)
+        with self._lock:
+            self._runs[run_id] = dataclasses.replace(self._run(run_id), tags=tags)
+
     def delete_run(self, run_id: str) -> None:
         with self._lock:
             self._run(run_id)
@@ -144,6 +153,8 @@ class MemoryStore(Store):
                 del self._trajectories[tkey]
             for vkey in [k for k in self._validations if k[0] == run_id]:
                 del self._validations[vkey]
+            for rid in [k for k, r in self._requested.items() if r.run_id == run_id]:
+                del self._requested[rid]
             for job_id in [j for j, rec in self._jobs.items() if rec.run_id == run_id]:
                 del self._jobs[job_id]
             slot = self._campaign_of.pop(run_id, None)
@@ -208,9 +219,22 @@ class MemoryStore(Store):
             self._run(validation.run_id)
             self._validations[(validation.run_id, validation.generation)] = _copy(validation)
 
-    def list_validations(self, run_id: str) -> list[ValidationRecord]:
+    def list_validations(self, run_id: str | None = None) -> list[ValidationRecord]:
         with self._lock:
-            return _copy([v for (r, _), v in sorted(self._validations.items()) if r == run_id])
+            return _copy([v for (r, _), v in sorted(self._validations.items())
+                          if run_id in (None, r)])
+
+    def put_requested_validation(self, record: RequestedValidationRecord) -> None:
+        check_requested(record)
+        with self._lock:
+            self._run(record.run_id)
+            self._requested[record.validation_id] = _copy(record)
+
+    def list_requested_validations(self, run_id: str | None = None
+                                   ) -> list[RequestedValidationRecord]:
+        with self._lock:
+            found = [r for r in self._requested.values() if run_id in (None, r.run_id)]
+            return _copy(sorted(found, key=lambda r: (r.created_at, r.validation_id)))
 
     # campaigns --------------------------------------------------------------------
     def create_campaign(self, campaign: CampaignRecord) -> None:

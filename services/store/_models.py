@@ -27,6 +27,7 @@ from sqlalchemy import (
     MetaData,
     String,
     Text,
+    text,
 )
 from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
@@ -40,6 +41,7 @@ __all__ = [
     "IndividualRow",
     "JobRow",
     "NanFloat",
+    "RequestedValidationRow",
     "RunRow",
     "TrajectoryRow",
     "ValidationRow",
@@ -97,6 +99,7 @@ class RunRow(Base):
     engine_state: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
     best_fitness: Mapped[float | None] = mapped_column(Double, nullable=True)
     message: Mapped[str] = mapped_column(Text)
+    tags: Mapped[list[str]] = mapped_column(JSON, server_default=text("'[]'"))
 
 
 class GenerationRow(Base):
@@ -179,6 +182,21 @@ class ValidationRow(Base):
     generation: Mapped[int] = mapped_column(Integer, primary_key=True)
     summary: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_at: Mapped[float] = mapped_column(Double)
+
+
+class RequestedValidationRow(Base):
+    __tablename__ = "requested_validations"
+    __table_args__ = (Index("ix_requested_validations_run_created", "run_id", "created_at"),)
+
+    validation_id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    run_id: Mapped[str] = mapped_column(String(64), _run_fk())
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    source: Mapped[str] = mapped_column(Text)
+    status: Mapped[str] = mapped_column(String(16))
+    created_at: Mapped[float] = mapped_column(Double)
+    finished_at: Mapped[float | None] = mapped_column(Double, nullable=True)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
 
 
 class CampaignRow(Base):

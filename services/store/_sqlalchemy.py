@@ -36,7 +36,9 @@ from services.store._checks import (
     check_campaign_status,
     check_generation_batch,
     check_jobs,
+    check_requested,
     check_status,
+    check_tags,
     check_trajectories,
     last_by_key,
     run_best,
@@ -51,6 +53,7 @@ from services.store._interface import (
     GenerationRecord,
     IndividualRecord,
     JobRecord,
+    RequestedValidationRecord,
     RunRecord,
     RunStatus,
     Store,
@@ -66,6 +69,7 @@ from services.store._models import (
     GenerationRow,
     IndividualRow,
     JobRow,
+    RequestedValidationRow,
     RunRow,
     TrajectoryRow,
     ValidationRow,
@@ -160,13 +164,21 @@ class SQLAlchemyStore(Store):
             if cast(CursorResult[Any], res).rowcount != 1:
                 raise StoreError(f"unknown run {run_id}")
 
+    def set_run_tags(self, run_id: str, tags: list[str]) -> None:
+        tags = check_tags(tags)
+        with self._write() as s:
+            res = s.execute(update(RunRow).where(RunRow.run_id == run_id).values(tags=tags)
+                            .execution_options(synchronize_session=False))
+            if cast(CursorResult[Any], res).rowcount != 1:
+                raise StoreError(f"unknown run {run_id}")
+
     def delete_run(self, run_id: str) -> None:
         with self._write() as s:
             if s.get(RunRow, run_id) is None:
                 raise StoreError(f"unknown run {run_id}")
             # explicit, child tables first: no reliance on ON DELETE CASCADE being enforced
-            for row in (IndividualRow, GenerationRow, TrajectoryRow, ValidationRow, JobRow,
-                        CampaignRunRow):
+            for row in (IndividualRow, GenerationRow, TrajectoryRow, ValidationRow,
+                        RequestedValidationRow, JobRow, CampaignRunRow):
                 s.execute(delete(row).where(row.run_id == run_id)
                           .execution_options(synchronize_session=False))
             s.execute(delete(RunRow).where(RunRow.run_id == run_id)
@@ -261,11 +273,27 @@ class SQLAlchemyStore(Store):
             self._require_runs(s, {validation.run_id})
             s.merge(ValidationRow(**cv.validation_row(validation)))
 
-    def list_validations(self, run_id: str) -> list[ValidationRecord]:
-        q = (select(ValidationRow).where(ValidationRow.run_id == run_id)
-             .order_by(ValidationRow.generation))
+    def list_validations(self, run_id: str | None = None) -> list[ValidationRecord]:
+        q = select(ValidationRow).order_by(ValidationRow.run_id, ValidationRow.generation)
+        if run_id is not None:
+            q = q.where(ValidationRow.run_id == run_id)
         with self._read() as s:
             return [cv.validation_of(r) for r in s.scalars(q)]
+
+    def put_requested_validation(self, record: RequestedValidationRecord) -> None:
+        check_requested(record)
+        with self._write() as s:
+            self._require_runs(s, {record.run_id})
+            s.merge(RequestedValidationRow(**cv.requested_row(record)))
+
+    def list_requested_validations(self, run_id: str | None = None
+                                   ) -> list[RequestedValidationRecord]:
+        q = select(RequestedValidationRow).order_by(RequestedValidationRow.created_at,
+                                                    RequestedValidationRow.validation_id)
+        if run_id is not None:
+            q = q.where(RequestedValidationRow.run_id == run_id)
+        with self._read() as s:
+            return [cv.requested_of(r) for r in s.scalars(q)]
 
     # campaigns --------------------------------------------------------------------
     def create_campaign(self, campaign: CampaignRecord) -> None:

@@ -44,6 +44,45 @@ def test_list_filters_by_status_and_paginates(client: httpx.Client,
         assert page["runs"][0]["run_id"] == everything["runs"][1]["run_id"]
 
 
+def test_tags_label_runs_and_filter_the_list(client: httpx.Client,
+                                             finished_run: dict[str, Any]) -> None:
+    rid = finished_run["run_id"]
+    r = client.patch(f"/api/runs/{rid}", json={"tags": ["baseline", "g1", "baseline"]})
+    assert r.status_code == 200, r.text
+    assert r.json()["tags"] == ["baseline", "g1"] and r.json()["status"] == "finished"
+    assert client.get(f"/api/runs/{rid}").json()["tags"] == ["baseline", "g1"]
+    tagged = client.get("/api/runs", params={"tag": "g1"}).json()
+    assert [x["run_id"] for x in tagged["runs"]] == [rid] and tagged["total"] == 1
+    assert client.get("/api/runs", params={"tag": "nothing-has-it"}).json()["total"] == 0
+    everything = client.get("/api/runs", params={"tag": ""}).json()  # empty: no filter
+    assert everything["total"] == client.get("/api/runs").json()["total"] >= 1
+    for body, field in (({"tags": ["two words"]}, ["body", "tags", 0]),
+                        ({"tags": ["t"] * 17}, ["body", "tags"]),
+                        ({"tags": ["a"], "name": "x"}, ["body", "name"]), ({}, ["body", "tags"])):
+        bad = client.patch(f"/api/runs/{rid}", json=body)
+        assert bad.status_code == 422, (body, bad.text)
+        assert bad.json()["detail"][0]["loc"] == field, bad.text
+    assert client.get(f"/api/runs/{rid}").json()["tags"] == ["baseline", "g1"]  # unchanged
+    assert client.patch("/api/runs/ghost", json={"tags": []}).status_code == 404
+    assert client.patch(f"/api/runs/{rid}", json={"tags": []}).json()["tags"] == []
+
+
+def test_a_run_carries_its_stored_validation(client: httpx.Client,
+                                             finished_run: dict[str, Any]) -> None:
+    rid = finished_run["run_id"]
+    stored = client.get(f"/api/runs/{rid}/validations").json()["stored"]
+    assert len(stored) == 1
+    shown = client.get(f"/api/runs/{rid}").json()["validation"]
+    assert shown["generation"] == stored[0]["generation"]
+    assert shown["success_rate"] == stored[0]["success_rate"]
+    assert shown["instances"] == stored[0]["instances"] == len(stored[0]["episodes"])
+    assert "episodes" not in shown and "durations_s" not in shown  # the list stays small
+    listed = {x["run_id"]: x for x in client.get("/api/runs").json()["runs"]}
+    assert listed[rid]["validation"] == shown
+    queued = client.post("/api/runs", json=experiment(name="no-validation-yet")).json()
+    assert queued["validation"] is None
+
+
 def test_get_generations_and_incremental(client: httpx.Client,
                                          finished_run: dict[str, Any]) -> None:
     rid = finished_run["run_id"]

@@ -26,6 +26,7 @@ from services.store import (
     MemoryStore,
     SQLAlchemyStore,
     Store,
+    RequestedValidationRecord,
     StoreError,
     ValidationRecord,
     WorkerRecord,
@@ -276,6 +277,60 @@ def test_validations(store: Store) -> None:
     with pytest.raises(StoreError, match="unknown run"):
         store.add_validation(ValidationRecord("ghost", 0, {}, 1.0))
     assert store.list_validations("ghost") == []
+
+
+def test_every_runs_validations_at_once(store: Store) -> None:
+    for run_id in ("r2", "r1"):
+        store.create_run(rec.run(run_id))
+        store.add_validation(ValidationRecord(run_id, 3, {"success_rate": 0.5}, 4.0))
+    store.add_validation(ValidationRecord("r1", 1, {"success_rate": 0.25}, 3.0))
+    assert [(v.run_id, v.generation) for v in store.list_validations()] == [
+        ("r1", 1), ("r1", 3), ("r2", 3)]
+
+
+def test_run_tags(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    before = store.get_run("r1")
+    store.set_run_tags("r1", ["g1", "baseline", "g1", "ch4:stable"])
+    got = store.get_run("r1")
+    assert got.tags == ["g1", "baseline", "ch4:stable"]  # repeats dropped, order kept
+    assert got.updated_at == before.updated_at and got.status == before.status
+    assert store.list_runs()[0].tags == got.tags
+    for bad, match in ((["has space"], "is not 1..32"), ([""], "is not 1..32"),
+                       (["x" * 33], "is not 1..32"), ([f"t{k}" for k in range(17)], "at most 16")):
+        with pytest.raises(StoreError, match=match):
+            store.set_run_tags("r1", bad)
+    assert store.get_run("r1").tags == got.tags  # a refused change writes nothing
+    store.set_run_tags("r1", [])
+    assert store.get_run("r1").tags == []
+    with pytest.raises(StoreError, match="unknown run ghost"):
+        store.set_run_tags("ghost", ["a"])
+
+
+def _requested(vid: str, run_id: str = "r1", created: float = 5.0,
+               **kw: object) -> RequestedValidationRecord:
+    return RequestedValidationRecord(vid, run_id, {"instances": 3, "generation": 2},
+                                     "best of generation 2", created_at=created,
+                                     **{"status": "running", **kw})  # type: ignore[arg-type]
+
+
+def test_requested_validations(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.create_run(rec.run("r2"))
+    store.put_requested_validation(_requested("v2", created=7.0))
+    store.put_requested_validation(_requested("v1", created=6.0))
+    store.put_requested_validation(_requested("v3", "r2"))
+    done = _requested("v1", created=6.0, status="finished", finished_at=9.5,
+                      result={"success_rate": 0.5, "episodes": [{"success": 1.0}]})
+    store.put_requested_validation(done)  # replaced by id
+    assert store.list_requested_validations("r1") == [done, _requested("v2", created=7.0)]
+    assert [v.validation_id for v in store.list_requested_validations()] == ["v3", "v1", "v2"]
+    with pytest.raises(StoreError, match="status 'lost'"):
+        store.put_requested_validation(_requested("v4", status="lost"))
+    with pytest.raises(StoreError, match="unknown run ghost"):
+        store.put_requested_validation(_requested("v5", "ghost"))
+    store.delete_run("r1")
+    assert [v.validation_id for v in store.list_requested_validations()] == ["v3"]
 
 
 # jobs and workers -------------------------------------------------------------------

@@ -29,6 +29,8 @@ from services.store import (
     IndividualRecord,
     MemoryStore,
     SQLAlchemyStore,
+    RequestedValidationRecord,
+    RunRecord,
     StoreError,
     open_store,
 )
@@ -42,6 +44,7 @@ ROOT = Path(__file__).resolve().parents[2]
 _TABLES_0001 = {"runs", "generations", "individuals", "jobs", "workers", "trajectories",
                 "validations"}
 _TABLES_0002 = {"campaigns", "campaign_runs"}
+_TABLES_0003 = {"requested_validations"}
 
 
 def _sqlite(path: Path) -> SQLAlchemyStore:
@@ -73,8 +76,8 @@ def test_migrated_schema_matches_the_models(tmp_path: Path) -> None:
     with store.engine.connect() as conn:
         assert compare_metadata(MigrationContext.configure(conn), Base.metadata) == []
         tables = set(sa.inspect(conn).get_table_names())
-    assert tables == {"alembic_version", *_TABLES_0001, *_TABLES_0002}
-    assert current_revision(store.engine) == head_revision() == "0002"
+    assert tables == {"alembic_version", *_TABLES_0001, *_TABLES_0002, *_TABLES_0003}
+    assert current_revision(store.engine) == head_revision() == "0003"
     # the comparison is not blind: a column the migration lacks is reported
     extended = sa.MetaData()
     for table in Base.metadata.tables.values():
@@ -98,31 +101,39 @@ def test_downgrade_and_upgrade_again(tmp_path: Path) -> None:
     assert again.get_run("r1").run_id == "r1"
 
 
-def _database_at_0001(path: Path) -> sa.Engine:
-    """A SQLite file migrated to revision 0001 only, as the code before campaigns left it."""
+def _database_at(path: Path, revision: str) -> sa.Engine:
+    """A SQLite file migrated to `revision` only, as the code of that revision left it."""
     engine = sa.create_engine(f"sqlite:///{path}")
     cfg = alembic_config()
     with engine.begin() as conn:
         cfg.attributes["connection"] = conn
-        command.upgrade(cfg, "0001")
+        command.upgrade(cfg, revision)
     return engine
+
+
+def _insert_old_run(conn: sa.Connection, run: RunRecord) -> None:
+    """A run as the stores before revision 0003 wrote it: no tags column."""
+    row = {**dataclasses.asdict(run), "experiment": json.dumps(run.experiment)}
+    del row["tags"]
+    conn.execute(sa.text(f"INSERT INTO runs ({', '.join(row)}) "
+                         f"VALUES ({', '.join(':' + k for k in row)})"), [row])
 
 
 def test_a_database_at_revision_0001_is_upgraded_on_open(tmp_path: Path) -> None:
     path = tmp_path / "old.db"
-    engine = _database_at_0001(path)
+    engine = _database_at(path, "0001")
     paused = dataclasses.replace(rec.run("r1"), status="paused", message="user",
                                  generations_done=3, engine_state=rec.state(2),
                                  best_fitness=8.0)
     with engine.begin() as conn:  # the run as the store of revision 0001 wrote it
-        conn.execute(sa.insert(Base.metadata.tables["runs"]), [dataclasses.asdict(paused)])
+        _insert_old_run(conn, paused)
     assert current_revision(engine) == "0001"
     assert set(sa.inspect(engine).get_table_names()) == {"alembic_version", *_TABLES_0001}
     engine.dispose()
 
     store = open_store(path)
     assert isinstance(store, SQLAlchemyStore)
-    assert current_revision(store.engine) == "0002"
+    assert current_revision(store.engine) == head_revision()
     with store.engine.connect() as conn:  # the upgraded schema is the fresh one
         assert compare_metadata(MigrationContext.configure(conn), Base.metadata) == []
     assert store.get_run("r1") == paused and store.list_runs() == [paused]
@@ -136,6 +147,34 @@ def test_a_database_at_revision_0001_is_upgraded_on_open(tmp_path: Path) -> None
     assert again.get_campaign("c1") == rec.campaign("c1")
     assert again.list_campaign_runs("c1") == [CampaignRunRecord("c1", 1, 0, "r1")]
     assert again.get_run("r1") == paused
+    again.close()
+
+
+def test_a_database_at_revision_0002_gets_empty_tags_and_requested_validations(
+        tmp_path: Path) -> None:
+    path = tmp_path / "old.db"
+    engine = _database_at(path, "0002")
+    with engine.begin() as conn:
+        _insert_old_run(conn, rec.run("r1"))
+    engine.dispose()
+    store = open_store(path)
+    assert isinstance(store, SQLAlchemyStore)
+    assert store.get_run("r1") == rec.run("r1") and store.get_run("r1").tags == []
+    assert store.list_requested_validations() == []
+    store.set_run_tags("r1", ["baseline", "g1"])
+    store.put_requested_validation(RequestedValidationRecord(
+        "v1", "r1", {"instances": 3}, "best of generation 0", "running", 5.0))
+    store.close()
+    again = open_store(path)
+    assert again.get_run("r1").tags == ["baseline", "g1"]
+    assert [v.validation_id for v in again.list_requested_validations("r1")] == ["v1"]
+    cfg = alembic_config()  # and back: 0002 has neither
+    assert isinstance(again, SQLAlchemyStore)
+    with again.engine.begin() as conn:
+        cfg.attributes["connection"] = conn
+        command.downgrade(cfg, "0002")
+    assert "requested_validations" not in sa.inspect(again.engine).get_table_names()
+    assert "tags" not in {c["name"] for c in sa.inspect(again.engine).get_columns("runs")}
     again.close()
 
 
