@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
@@ -27,6 +28,16 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     last is the whole suite waiting on one worker."""
     slow = {item.path for item in items if item.get_closest_marker("slow")}
     items.sort(key=lambda item: item.path not in slow)  # stable: each file's order kept
+
+
+@pytest.fixture(scope="session")
+def postgres_url() -> Iterator[str]:
+    """A real PostgreSQL server for this test process (tests/postgres.py), started on first
+    use: the URL of a database the tests may wipe."""
+    from tests.postgres import postgres_server
+
+    with postgres_server() as url:
+        yield url
 
 
 def environment(name: str = "stable", **overrides: Any) -> EnvironmentConfig:

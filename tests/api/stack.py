@@ -40,15 +40,16 @@ class Stack:
 
 @contextmanager
 def running_stack(tmp: Path, env: dict[str, str] | None = None,
-                  workers: int = 1) -> Iterator[Stack]:
-    """`plumeforge up` on free ports; waits for /api/health; SIGTERM at the end."""
+                  workers: int = 1, db: str | None = None) -> Iterator[Stack]:
+    """`plumeforge up` on free ports, on `db` (default: a SQLite file in `tmp`); waits for
+    /api/health; SIGTERM at the end."""
     port = free_port()
     zenoh = f"tcp/127.0.0.1:{free_port()}"
     log = tmp / "up"
     out = open(log.with_suffix(".out"), "wb")  # noqa: SIM115 - closed with the process
     err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
     proc = subprocess.Popen([*PLUMEFORGE, "up", "--workers", str(workers), "--db",
-                             str(tmp / "api.db"), "--zenoh", zenoh,
+                             db or str(tmp / "api.db"), "--zenoh", zenoh,
                              "--port", str(port), "--log-level", "WARNING"],
                             stdout=out, stderr=err, start_new_session=True,
                             env={**os.environ, **(env or {})})

@@ -1,12 +1,10 @@
-"""One contract suite over both stores: MemoryStore and SQLAlchemyStore on a SQLite file.
-
-Set PLUMEFORGE_TEST_POSTGRES_URL (e.g. postgresql+psycopg://postgres@127.0.0.1:5432/test,
-a database the suite may wipe) to run it on PostgreSQL too.
-"""
+"""One contract suite over every store: MemoryStore, and SQLAlchemyStore on a SQLite file
+and on a real PostgreSQL server (tests/postgres.py starts one; PLUMEFORGE_TEST_POSTGRES_URL
+names another: a server where the suite may create and drop its own databases)."""
 
 from __future__ import annotations
 
-import os
+import functools
 import struct
 import threading
 import time
@@ -24,25 +22,43 @@ from services.store import (
     CampaignRunRecord,
     JobRecord,
     MemoryStore,
+    RequestedValidationRecord,
     SQLAlchemyStore,
     Store,
-    RequestedValidationRecord,
     StoreError,
     ValidationRecord,
     WorkerRecord,
 )
 from tests.services import store_records as rec
 
-POSTGRES_URL = os.environ.get("PLUMEFORGE_TEST_POSTGRES_URL")
+_TEST_DB = "plumeforge_contract"
+
+
+@functools.cache
+def _migrated(url: str) -> str:
+    """The suite's own database, created and migrated to head once per process."""
+    _admin(url, f"DROP DATABASE IF EXISTS {_TEST_DB} WITH (FORCE)", f"CREATE DATABASE {_TEST_DB}")
+    test_url = sa.make_url(url).set(database=_TEST_DB).render_as_string(hide_password=False)
+    SQLAlchemyStore(test_url).close()
+    return test_url
+
+
+def _admin(url: str, *statements: str) -> None:
+    engine = sa.create_engine(url, isolation_level="AUTOCOMMIT")
+    with engine.connect() as conn:
+        for sql in statements:
+            conn.exec_driver_sql(sql)
+    engine.dispose()
 
 
 def _fresh_postgres(url: str) -> SQLAlchemyStore:
-    engine = sa.create_engine(url)
-    with engine.begin() as conn:
-        conn.exec_driver_sql("DROP SCHEMA public CASCADE")
-        conn.exec_driver_sql("CREATE SCHEMA public")
-    engine.dispose()
-    return SQLAlchemyStore(url)
+    """A store on the migrated database with every table emptied (the schema and its
+    revision stay: migrating again per test would triple the suite's time)."""
+    store = SQLAlchemyStore(_migrated(url))
+    tables = [t for t in sa.inspect(store.engine).get_table_names() if t != "alembic_version"]
+    with store.engine.begin() as conn:
+        conn.exec_driver_sql(f"TRUNCATE {', '.join(tables)} CASCADE")
+    return store
 
 
 @pytest.fixture(params=["memory", "sqlite", "postgresql"])
@@ -51,10 +67,8 @@ def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
         s: Store = MemoryStore()
     elif request.param == "sqlite":
         s = SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}")
-    elif POSTGRES_URL:
-        s = _fresh_postgres(POSTGRES_URL)
     else:
-        pytest.skip("PLUMEFORGE_TEST_POSTGRES_URL not set")
+        s = _fresh_postgres(request.getfixturevalue("postgres_url"))
     yield s
     s.close()
 
