@@ -12,7 +12,8 @@ Wire format (text/event-stream), one event::
     event: generation
     data: {"run_id": "…", "generation": 2, "best_fitness": 0.41, …, "emitted_at": 1.7e9}
 
-Kinds: run_status, generation, worker_joined, worker_left. A comment line
+Kinds: run_status, generation, worker_joined, worker_left, worker_quarantined (a worker
+caught handing in a wrong result), campaign_trial, campaign_status. A comment line
 ``: keep-alive`` is sent every 15 s of silence.
 """
 
@@ -33,8 +34,8 @@ from services.coordinator import Coordinator
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
-STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left", "campaign_trial",
-                  "campaign_status")
+STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left",
+                  "worker_quarantined", "campaign_trial", "campaign_status")
 Event = tuple[int, str, dict[str, Any]]
 
 

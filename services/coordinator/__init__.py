@@ -5,8 +5,9 @@ from services.coordinator._dispatcher import Dispatcher, Job, PendingQuery
 from services.coordinator._inprocess import InProcessLink, InProcessTransport
 from services.coordinator._runloop import JobFailedError, JobSizing, RunLoop
 from services.coordinator._transport import Gate, Transport
+from services.coordinator._verify import Verifier, VerifyPolicy, same_result
 from services.coordinator._zenoh import ZenohTransport
 
 __all__ = ["Coordinator", "CoordinatorError", "Dispatcher", "Gate", "InProcessLink",
            "InProcessTransport", "Job", "JobFailedError", "JobSizing", "PendingQuery", "RunLoop",
-           "Transport", "ZenohTransport"]
+           "Transport", "Verifier", "VerifyPolicy", "ZenohTransport", "same_result"]

@@ -22,6 +22,7 @@ from common.wire import Hello
 from services.coordinator._dispatcher import Dispatcher
 from services.coordinator._runloop import JobSizing, RunLoop
 from services.coordinator._transport import Gate, Transport
+from services.coordinator._verify import Verifier, VerifyPolicy
 from services.store import FINISHED_STATUSES, RunRecord, Store, StoreError, WorkerRecord
 
 __all__ = ["Coordinator", "CoordinatorError"]
@@ -39,7 +40,8 @@ class Coordinator:
     """Runs many runs at once over one dispatcher; resumes unfinished runs on start."""
 
     def __init__(self, store: Store, transport: Transport, lease_s: float = 120.0,
-                 hold_s: float = 5.0, max_attempts: int = 5) -> None:
+                 hold_s: float = 5.0, max_attempts: int = 5,
+                 verify: VerifyPolicy | None = None) -> None:
         self.store = store
         self.lease_s = lease_s
         self._lock = threading.RLock()
@@ -51,6 +53,7 @@ class Coordinator:
         self._hellos: collections.OrderedDict[str, Hello] = collections.OrderedDict()
         self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
         self.dispatcher = Dispatcher(on_event=self._event, max_attempts=max_attempts)
+        self.verifier = Verifier(verify or VerifyPolicy(), on_mismatch=self.quarantine)
         self.sizing = JobSizing(self.worker_processes)
         self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
                          on_left=self._left)
@@ -94,6 +97,7 @@ class Coordinator:
             for w in self._workers.values():
                 w["left_at"] = w["left_at"] or now
         self._flush_workers_once()
+        self.verifier.close()
         self.transport.close()
         self.store.close()
 
@@ -109,7 +113,7 @@ class Coordinator:
 
     def _launch(self, run_id: str, exp: ExperimentConfig) -> None:
         loop = RunLoop(run_id, exp, self.store, self.dispatcher, self.sizing, self.lease_s,
-                       on_event=self._event)
+                       on_event=self._event, verifier=self.verifier)
         with self._lock:
             self._loops[run_id] = loop
         loop.start()
@@ -211,6 +215,18 @@ class Coordinator:
         self._save_workers([worker_id])
         self._event("worker_left", {"worker_id": worker_id})
 
+    def quarantine(self, worker_id: str, why: str) -> None:
+        """A worker handed in a wrong result: it gets no job again, and every result it
+        handed in for a generation still open is evaluated again by the others."""
+        first = self.dispatcher.quarantine(worker_id, why)
+        with self._lock:
+            loops = list(self._loops.values())
+        again = sum(loop.forget_worker(worker_id) for loop in loops)
+        if first:
+            log.warning("worker %s quarantined: %s", worker_id, why)
+        self._event("worker_quarantined", {"worker_id": worker_id, "why": why,
+                                           "evaluated_again": again})
+
     def _save_workers(self, worker_ids: list[str] | None = None) -> None:
         """Write workers' rows (all by default) as they are now.
 
@@ -251,9 +267,11 @@ class Coordinator:
         self._save_workers()
 
     def worker_processes(self) -> int:
-        """Live worker processes (each process polls with its own id)."""
+        """Live worker processes that are handed jobs (each polls with its own id)."""
+        quarantined = self.dispatcher.quarantined()
         with self._lock:
-            return sum(1 for w in self._workers.values() if w["left_at"] is None)
+            return sum(1 for k, w in self._workers.items()
+                       if w["left_at"] is None and k not in quarantined)
 
     # -- events (for the API's stream) ----------------------------------------------
     def _event(self, kind: str, data: dict[str, Any]) -> None:
@@ -286,6 +304,6 @@ class Coordinator:
         with self._lock:
             workers = {k: dict(v) for k, v in self._workers.items()}
         return {"dispatcher": self.dispatcher.snapshot(), "workers": workers,
-                **self.gate.counts()}
+                "verified": self.verifier.counts(), **self.gate.counts()}
 
 

@@ -18,7 +18,9 @@ Rules (docs/service.md):
 - a worker's long-poll is held until a job is free or its hold expires,
   which is always before the worker's own get() times out;
 - pending jobs are handed out round-robin between runs (:class:`FairQueue`), so a
-  small run is not starved by a big one whose generation was queued first.
+  small run is not starved by a big one whose generation was queued first;
+- a quarantined worker (caught handing in a wrong result: services/coordinator/_verify.py)
+  gets no job again; its jobs in flight are queued again at once.
 """
 
 from __future__ import annotations
@@ -136,6 +138,7 @@ class Dispatcher:
         self._jobs: dict[str, Job] = {}
         self._polls: collections.deque[PendingQuery] = collections.deque()
         self._live: set[str] = set()  # worker ids whose liveliness token is up
+        self._quarantined: dict[str, dict[str, Any]] = {}  # worker id -> when and why
         self._failed: list[tuple[Job, str]] = []  # failed jobs, told outside the lock
         self._on_event = on_event or (lambda kind, data: None)
         self.max_attempts = max_attempts
@@ -175,8 +178,8 @@ class Dispatcher:
             query = self._polls.popleft()
             if query.expires_at <= now:
                 query.answer(b"")
-            elif query.worker_id not in self._live:  # no token (yet): hold, hand nothing
-                waiting.append(query)
+            elif query.worker_id not in self._live or query.worker_id in self._quarantined:
+                waiting.append(query)  # no token (yet), or no longer trusted: hand nothing
             else:
                 self._hand_out(self._pending.popleft(), query, now)
         waiting.extend(self._polls)
@@ -216,6 +219,23 @@ class Dispatcher:
             self._match()
         self._tell_failures()
         return len(lost)
+
+    def quarantine(self, worker_id: str, why: str) -> bool:
+        """Hand `worker_id` no job again and queue its jobs in flight again (not counted
+        as failed attempts: the job is not at fault). False if it was already."""
+        with self._lock:
+            if worker_id in self._quarantined:
+                return False
+            self._quarantined[worker_id] = {"at": time.time(), "why": why}
+            for job in [j for j in self._in_flight.values() if j.worker_id == worker_id]:
+                self._requeue(job, "worker quarantined", counts=False)
+            self._match()
+        self._tell_failures()
+        return True
+
+    def quarantined(self) -> dict[str, dict[str, Any]]:
+        with self._lock:
+            return {k: dict(v) for k, v in self._quarantined.items()}
 
     def _requeue(self, job: Job, why: str, counts: bool = True) -> None:
         """Queue the job again as its next attempt, or fail it after `max_attempts`."""
@@ -321,7 +341,8 @@ class Dispatcher:
             per_worker = collections.Counter(j.worker_id for j in self._in_flight.values())
             return {"pending": len(self._pending), "in_flight": len(self._in_flight),
                     "held_polls": len(self._polls), "in_flight_by_worker": dict(per_worker),
-                    "rejected": dict(self.rejected)}
+                    "rejected": dict(self.rejected),
+                    "quarantined": {k: dict(v) for k, v in self._quarantined.items()}}
 
 
 def _content_error(job: Job, message: ResultMessage) -> str:

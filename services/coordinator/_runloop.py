@@ -27,6 +27,7 @@ from common.controllers import run_episode, validate
 from common.evolution import CachePlan, EvaluationCache, Method, generation_stats, method_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
+from services.coordinator._verify import Verifier
 from services.store import (
     GenerationRecord,
     IndividualRecord,
@@ -75,19 +76,73 @@ class JobFailedError(RuntimeError):
 
 
 class _Collector:
-    """Results of one generation, filled from the transport's threads."""
+    """Results of one generation, filled from the transport's threads.
 
-    def __init__(self, n: int) -> None:
+    With a :class:`Verifier`, a result it wants checked waits in ``checking`` and counts
+    only once it matched; every result remembers its worker, so that a worker caught
+    lying loses all of its results of the generation (:meth:`drop_worker`)."""
+
+    def __init__(self, n: int, verifier: Verifier | None = None,
+                 best_before: float = math.inf) -> None:
         self.n = n
         self.results: dict[int, ItemResult] = {}
+        self.workers: dict[int, str] = {}  # index -> the worker whose result it is
+        self.checking: dict[int, tuple[ItemResult, str]] = {}  # awaiting the verifier
         self.failure = ""  # why a job failed for good
         self.cond = threading.Condition()
+        self.verifier = verifier
+        self.best_before = best_before  # the run's best before this generation
+        self.best = best_before  # ... and with this generation's results so far
+        self.closed = False  # complete and handed to tell: nothing changes any more
 
     def add(self, job: Job, message: ResultMessage) -> None:
+        to_check: list[tuple[JobItem, ItemResult]] = []
+        payloads = {it.index: it for it in job.message.items}
         with self.cond:
             for item in message.results:
-                self.results.setdefault(item.index, item)
+                if item.index in self.results or item.index in self.checking:
+                    continue
+                new_best = item.fitness < self.best
+                self.best = min(self.best, item.fitness)
+                if self.verifier is not None and self.verifier.wanted(new_best):
+                    self.checking[item.index] = (item, message.worker_id)
+                    to_check.append((payloads[item.index], item))
+                else:
+                    self.results[item.index] = item
+                    self.workers[item.index] = message.worker_id
             self.cond.notify_all()
+        for payload, item in to_check:
+            assert self.verifier is not None
+            self.verifier.check(job.message.experiment, job.message.generation, payload, item,
+                                message.worker_id, self._checked(item, message.worker_id))
+
+    def _checked(self, item: ItemResult, worker_id: str) -> Callable[[bool], None]:
+        def done(ok: bool) -> None:
+            with self.cond:
+                if self.checking.get(item.index) != (item, worker_id):
+                    return  # dropped meanwhile (its worker was quarantined)
+                del self.checking[item.index]
+                if ok:
+                    self.results[item.index] = item
+                    self.workers[item.index] = worker_id
+                self.cond.notify_all()
+        return done
+
+    def drop_worker(self, worker_id: str) -> list[int]:
+        """Forget every result of `worker_id` (in or being checked); their indices. None
+        once the generation is complete: it was told already."""
+        with self.cond:
+            if self.closed:
+                return []
+            gone = sorted([i for i, w in self.workers.items() if w == worker_id]
+                          + [i for i, (_, w) in self.checking.items() if w == worker_id])
+            for i in gone:
+                self.results.pop(i, None)
+                self.workers.pop(i, None)
+                self.checking.pop(i, None)
+            self.best = min([self.best_before, *(r.fitness for r in self.results.values())])
+            self.cond.notify_all()
+            return gone
 
     def fail(self, job: Job, why: str) -> None:
         with self.cond:
@@ -106,7 +161,8 @@ class _Collector:
                 self.cond.wait(1.0)  # woken by results, failures and stops
             if self.failure:
                 raise JobFailedError(self.failure)
-            return len(self.results) == self.n
+            self.closed = len(self.results) == self.n
+            return self.closed
 
 
 @dataclasses.dataclass
@@ -133,7 +189,8 @@ class RunLoop(threading.Thread):
 
     def __init__(self, run_id: str, exp: ExperimentConfig, store: Store, dispatcher: Dispatcher,
                  sizing: JobSizing, lease_s: float = 120.0,
-                 on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+                 on_event: Callable[[str, dict[str, Any]], None] | None = None,
+                 verifier: Verifier | None = None) -> None:
         super().__init__(name=f"run-{run_id}", daemon=True)
         self.run_id = run_id
         self.exp = exp
@@ -146,6 +203,10 @@ class RunLoop(threading.Thread):
         self.stop_reason = ""
         self._job_ids: set[str] = set()
         self._collector: _Collector | None = None  # the batch being evaluated
+        self._batch: _Batch | None = None  # ... and its jobs
+        self._batch_lock = threading.Lock()  # the batch's jobs: the loop and forget_worker
+        self.verifier = verifier
+        self._best = math.inf  # the run's best fitness told so far
         self._writer: ThreadPoolExecutor
         self._method: Method  # built by the run's own thread (run())
         self._exp_json = exp.model_dump_json()
@@ -187,6 +248,9 @@ class RunLoop(threading.Thread):
         record = self.store.get_run(self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
         generation = record.generations_done
+        self._best = min([math.inf, *(g.best_fitness for g in
+                                      self.store.list_generations(self.run_id)
+                                      if not math.isnan(g.best_fitness))])
         self.store.set_run_status(self.run_id, "running")
         self.on_event("run_status", {"run_id": self.run_id, "status": "running"})
         # Between generations the workers wait for tell, ask and the dispatch only:
@@ -211,6 +275,7 @@ class RunLoop(threading.Thread):
                         break
                     fitness = np.array([results[i].fitness for i in range(len(batch.payloads))])
                     state = engine.tell(state, fitness)
+                    self._best = min(self._best, float(np.nanmin(fitness, initial=math.inf)))
                     done, seconds = batch, time.time() - batch.t0
                     generation += 1
                     batch = self._next_batch(engine, state, generation)
@@ -220,7 +285,9 @@ class RunLoop(threading.Thread):
                                                seconds, batch)
             finally:
                 if batch is not None:  # a failed commit or a stop: drop what is in flight
-                    self.dispatcher.cancel(batch.job_ids)
+                    with self._batch_lock:
+                        job_ids = batch.job_ids
+                    self.dispatcher.cancel(job_ids)
             if pending is not None:
                 pending.result()
         if generation < self.exp.generations:
@@ -234,19 +301,44 @@ class RunLoop(threading.Thread):
             return None
         t0 = time.time()
         batch = self._jobs(engine.ask(state), generation, t0)
-        self._job_ids, self._collector = batch.job_ids, batch.collector
+        with self._batch_lock:
+            self._job_ids, self._collector, self._batch = batch.job_ids, batch.collector, batch
         self.dispatcher.submit(batch.jobs)
         return batch
 
+    def forget_worker(self, worker_id: str) -> int:
+        """Evaluate again, elsewhere, every result `worker_id` handed in for the open
+        generation (it was caught lying: services/coordinator/_verify.py); how many."""
+        with self._batch_lock:
+            batch = self._batch
+            if batch is None or self.stop_event.is_set():
+                return 0
+            indices = batch.collector.drop_worker(worker_id)
+            if not indices:
+                return 0
+            jobs = self._make_jobs(batch.payloads, indices, batch.generation, batch.collector)
+            batch.jobs.extend(jobs)
+            self._job_ids = batch.job_ids
+        self.dispatcher.submit(jobs)
+        log.warning("run %s: %d result(s) of worker %s in generation %d evaluated again",
+                    self.run_id, len(indices), worker_id, batch.generation)
+        return len(indices)
+
     def _jobs(self, payloads: list[dict[str, Any]], generation: int, t0: float) -> _Batch:
         plan = self._cache.plan(payloads)  # what the evaluation cache does not answer
-        collector = _Collector(len(plan.evaluate))
-        sizes = self.sizing(len(plan.evaluate))
+        collector = _Collector(len(plan.evaluate), self.verifier, self._best)
+        jobs = self._make_jobs(payloads, plan.evaluate, generation, collector)
+        return _Batch(generation, payloads, jobs, collector, t0, plan)
+
+    def _make_jobs(self, payloads: list[dict[str, Any]], indices: list[int], generation: int,
+                   collector: _Collector) -> list[Job]:
+        """Jobs evaluating individuals `indices` of `payloads`, their results to `collector`."""
+        sizes = self.sizing(len(indices))
         # interleaved, not contiguous: the ask order groups offspring, random and
         # elitist immigrants, whose costs differ; each job takes a run of this order
         n_jobs = len(sizes)
-        order = [plan.evaluate[i] for start in range(n_jobs)
-                 for i in range(start, len(plan.evaluate), n_jobs)]
+        order = [indices[i] for start in range(n_jobs)
+                 for i in range(start, len(indices), n_jobs)]
         jobs, at = [], 0
         for k, size in enumerate(sizes):
             items = [JobItem(index=i, payload=payloads[i]) for i in order[at:at + size]]
@@ -256,14 +348,16 @@ class RunLoop(threading.Thread):
                                  generation=generation, experiment=self._exp_json, items=items)
             jobs.append(Job(message, collector.add, self.lease_s, self._method.fitness_range(),
                             collector.fail))
-        return _Batch(generation, payloads, jobs, collector, t0, plan)
+        return jobs
 
     def _collect(self, batch: _Batch) -> dict[int, ItemResult] | None:
         """Wait for every index of the batch (None: stopped before it was complete)."""
         try:
             complete = batch.collector.wait(self.stop_event)
         finally:
-            self.dispatcher.cancel(batch.job_ids)
+            with self._batch_lock:  # forget_worker may have added jobs
+                job_ids = batch.job_ids
+            self.dispatcher.cancel(job_ids)
         return batch.plan.complete(batch.collector.results) if complete else None
 
     def _commit(self, engine: Method, state: Any, batch: _Batch,

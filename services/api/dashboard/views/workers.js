@@ -16,7 +16,7 @@ export async function workersView(ctx) {
          + "counts sampled every 2 s while this page is open")),
     el("section", { class: "card" }, el("div", { class: "scroll" }, el("table", { id: "workers" },
       el("thead", {}, el("tr", {}, ...["Worker", "Host", "Processes", "Evaluations",
-        "Mean evaluations/s", "Jobs in flight", "Joined", "Left"].map((h, i) =>
+        "Mean evaluations/s", "Jobs in flight", "Joined", "Left", "Trust"].map((h, i) =>
         el("th", { class: i >= 2 && i <= 5 ? "num" : undefined }, h)))), tbody))),
     el("section", { class: "card" }, el("h2", {}, "Joins and leaves"), log));
   const t0 = Date.now() / 1000;
@@ -33,18 +33,24 @@ export async function workersView(ctx) {
     summary.replaceChildren(...[["live workers", live.length, "live"],
       ["live processes", w.live_processes, "processes"],
       ["jobs pending", w.jobs_pending, "pending"],
-      ["jobs in flight", w.jobs_in_flight, "in-flight"]].map(([k, v, id]) =>
+      ["jobs in flight", w.jobs_in_flight, "in-flight"],
+      ["results verified", `${w.verified.checked} (${w.verified.mismatches} wrong)`,
+       "verified"]].map(([k, v, id]) =>
       el("div", {}, el("dt", {}, k), el("dd", { "data-stat": id }, String(v)))));
     tbody.replaceChildren(...w.workers.map((x) => el("tr",
-      { "data-worker": x.worker_id, "data-live": String(x.live) },
+      { "data-worker": x.worker_id, "data-live": String(x.live),
+        "data-quarantined": String(Boolean(x.quarantined)) },
       el("td", {}, x.worker_id), el("td", {}, x.host),
       el("td", { class: "num" }, String(x.processes)),
       el("td", { class: "num" }, String(x.evaluations)),
       el("td", { class: "num" }, num(x.throughput_evals_per_s, 0)),
       el("td", { class: "num" }, String(x.jobs_in_flight)),
-      el("td", {}, clock(x.joined_at)), el("td", {}, x.live ? "live" : clock(x.left_at)))));
+      el("td", {}, clock(x.joined_at)), el("td", {}, x.live ? "live" : clock(x.left_at)),
+      el("td", { "data-col": "trust" }, x.quarantined
+        ? el("span", { class: "status failed", title: x.quarantined.why },
+             `quarantined ${clock(x.quarantined.at)}`) : "trusted"))));
     if (!w.workers.length) {
-      tbody.append(el("tr", {}, el("td", { colspan: "8", class: "muted" },
+      tbody.append(el("tr", {}, el("td", { colspan: "9", class: "muted" },
         "no worker has joined: start one with `plumeforge worker --connect tcp/HOST:7447`")));
     }
     // throughput now: evaluations done since the previous sample, per second
@@ -64,13 +70,14 @@ export async function workersView(ctx) {
       ...ids.map((id, i) => ({ name: id, colour: ROBOT_COLOURS[i], points: history.get(id) }))];
     chart.draw();
   }
+  const what = { worker_joined: () => "joined", worker_left: () => "left",
+                 worker_quarantined: (e) => `quarantined: ${e.why}` };
   const note = (kind) => (e) => {
     log.prepend(el("li", { "data-kind": kind }, `${new Date().toLocaleTimeString()} — `
-                   + `${e.worker_id} ${kind === "worker_joined" ? "joined" : "left"}`));
+                   + `${e.worker_id} ${what[kind](e)}`));
     return refresh();
   };
-  ctx.on("worker_joined", note("worker_joined"));
-  ctx.on("worker_left", note("worker_left"));
+  for (const kind of Object.keys(what)) ctx.on(kind, note(kind));
   ctx.every(2000, refresh);
   await refresh();
 }

@@ -1,0 +1,121 @@
+"""Trust but verify: results re-evaluated in the coordinator and compared bit for bit.
+
+An evaluation is a pure function of (experiment, generation, index, payload), so a
+result can be checked by evaluating it again. The hardening rules (docs/service.md)
+stop results nobody was handed and results that cannot be right (outside the fitness
+range, not finite); they cannot stop a worker that holds a genuine job and returns a
+plausible wrong number. The :class:`Verifier` does: a run's collector hands it
+
+- every result that would become the run's new best (a lie that pays, for a cheat or a
+  bug, is a fitness better than the truth), when ``new_best`` is on, and
+- each other result with probability ``fraction`` (drawn from a generator seeded
+  from the OS: a worker cannot tell which of its results will be checked),
+
+and it evaluates them again on its own thread. A checked result does not count as in
+until it matches; a mismatch calls ``on_mismatch(worker_id, why)``, and the coordinator
+quarantines that worker and evaluates its results of the open generation again elsewhere
+(services/coordinator/_coordinator.py). No result of a worker caught in the generation
+it lies in reaches a population.
+
+The re-evaluation runs in the coordinator's process, not on another worker: it is the
+one evaluator no worker controls, and it needs no second worker to be live (docs/service.md,
+"Verified results", says why and what it costs).
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+import secrets
+import threading
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+from common.evolution import evaluate_payload
+from common.wire import ItemResult, JobItem
+
+__all__ = ["Verifier", "VerifyPolicy", "same_result"]
+
+log = logging.getLogger("plumeforge.verify")
+
+
+@dataclass(frozen=True)
+class VerifyPolicy:
+    """Which results are evaluated again (``up --verify-fraction``, ``--no-verify-new-best``)."""
+
+    fraction: float = 0.02  # of the results that are not a new best
+    new_best: bool = True  # every result better than the run's best so far
+    seed: int | None = None  # of the sampling (None: from the OS; tests fix it)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.fraction <= 1.0:
+            raise ValueError(f"verify fraction must be in [0, 1], got {self.fraction}")
+
+
+def same_result(a: ItemResult, b: ItemResult) -> bool:
+    """Bit for bit: the same index, fitness and metrics (keys, order and every float)."""
+    if a.index != b.index or a.fitness.hex() != b.fitness.hex() or len(a.metrics) != len(
+            b.metrics):
+        return False
+    return all(list(x) == list(y) and all(float(x[k]).hex() == float(y[k]).hex() for k in x)
+               for x, y in zip(a.metrics, b.metrics, strict=True))
+
+
+class Verifier:
+    """Chooses results to check and checks them on its own thread(s)."""
+
+    def __init__(self, policy: VerifyPolicy,
+                 on_mismatch: Callable[[str, str], None] = lambda worker_id, why: None,
+                 threads: int = 1) -> None:
+        self.policy = policy
+        self.on_mismatch = on_mismatch
+        self._rng = random.Random(secrets.randbits(64) if policy.seed is None else policy.seed)
+        self._lock = threading.Lock()
+        self._pool = ThreadPoolExecutor(threads, thread_name_prefix="verify")
+        self.checked = 0
+        self.mismatches = 0
+
+    def wanted(self, new_best: bool) -> bool:
+        """Whether to check a result (`new_best`: it beats the run's best so far)."""
+        if new_best and self.policy.new_best:
+            return True
+        if self.policy.fraction <= 0.0:
+            return False
+        with self._lock:
+            return self._rng.random() < self.policy.fraction
+
+    def check(self, experiment: str, generation: int, item: JobItem, got: ItemResult,
+              worker_id: str, done: Callable[[bool], None]) -> None:
+        """Evaluate `item` again (later, on the pool); `done(True)` when `got` matches.
+        On a mismatch, ``on_mismatch`` is called first, then ``done(False)``."""
+        self._pool.submit(self._check, experiment, generation, item, got, worker_id, done)
+
+    def _check(self, experiment: str, generation: int, item: JobItem, got: ItemResult,
+               worker_id: str, done: Callable[[bool], None]) -> None:
+        try:
+            outcome = evaluate_payload(experiment, generation, item.index, item.payload)
+            truth = ItemResult(index=item.index, fitness=outcome.fitness,
+                               metrics=outcome.metrics)
+            ok = same_result(truth, got)
+        except Exception:  # the coordinator's own failure is no evidence against anyone
+            log.exception("verifying individual %d of generation %d failed", item.index,
+                          generation)
+            ok = True
+        with self._lock:
+            self.checked += 1
+            self.mismatches += not ok
+        if not ok:
+            why = (f"individual {item.index} of generation {generation}: fitness "
+                   f"{got.fitness!r} handed in, {truth.fitness!r} on re-evaluation")
+            log.warning("worker %s handed in a wrong result: %s", worker_id, why)
+            self.on_mismatch(worker_id, why)
+        done(ok)
+
+    def counts(self) -> dict[str, int]:
+        with self._lock:
+            return {"checked": self.checked, "mismatches": self.mismatches}
+
+    def close(self, wait: bool = False) -> None:
+        """Stop; with `wait`, after the checks already asked for (else they are dropped)."""
+        self._pool.shutdown(wait=wait, cancel_futures=not wait)

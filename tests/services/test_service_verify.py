@@ -1,0 +1,84 @@
+"""Workers that hold genuine jobs and hand in wrong results, as processes on the real Zenoh
+path (`plumeforge up`, uvicorn, SQLite): each is caught in the generation it lies in, is
+shown quarantined in GET /api/workers, and the run ends with exactly the numbers of an
+undisturbed run. The coordinator's default policy (every new best checked, 2 % of the
+rest) is the one under test."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from common.config import load_experiment
+from common.evolution import method_of, population_sha256
+from services.store import open_store
+from tests.services.procs import (
+    Up,
+    local_reference,
+    spawn,
+    stop,
+    wait_for,
+    write_experiment,
+)
+
+pytestmark = pytest.mark.slow
+
+
+def _wrong_worker(kind: str, endpoint: str, log: Path) -> subprocess.Popen[bytes]:
+    out = open(log.with_suffix(".out"), "wb")  # noqa: SIM115 - closed with the process
+    err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
+    return subprocess.Popen([sys.executable, "-m", "tests.services.wrong_workers", kind,
+                             endpoint], stdout=out, stderr=err, start_new_session=True)
+
+
+def _quarantined(up: Up) -> dict[str, str]:
+    return {w["worker_id"]: w["quarantined"]["why"] for w in up.workers()["workers"]
+            if w["quarantined"]}
+
+
+def test_dishonest_and_garbage_workers_are_quarantined_and_the_run_is_unchanged(
+        tmp_path: Path) -> None:
+    path = write_experiment(tmp_path, name="verified", population=60, generations=3,
+                            evaluations=2)
+    reference = local_reference(path)
+    up = Up(tmp_path, "--workers", "0")
+    procs: list[subprocess.Popen[bytes]] = []
+    try:
+        # the dishonest worker alone at first: every job of generation 0 goes to it
+        procs.append(_wrong_worker("dishonest", up.endpoint, tmp_path / "dishonest"))
+        wait_for(lambda: up.workers()["live_processes"] == 1, 300, "the dishonest worker")
+        (liar,) = [w["worker_id"] for w in up.workers()["workers"] if w["live"]]
+        run_id = up.submit(load_experiment(path).model_dump(mode="json"))
+        wait_for(lambda: liar in _quarantined(up), 300, "the dishonest worker quarantined")
+        # then a buggy one, alone again: the generation's re-evaluated jobs go to it
+        procs.append(_wrong_worker("garbage", up.endpoint, tmp_path / "garbage"))
+        wait_for(lambda: len(_quarantined(up)) == 2, 300, "the garbage worker quarantined")
+        caught = _quarantined(up)
+        assert all("of generation 0:" in why for why in caught.values()), caught
+        assert up.run(run_id)["generations_done"] == 0  # nothing of theirs was told
+        # an honest worker finishes the run
+        procs.append(spawn("worker", "--connect", up.endpoint, "--processes", "1",
+                           log=tmp_path / "honest"))
+        run = up.wait(run_id)
+        assert run["status"] == "finished", up.stderr()
+        assert up.best_fitness(run_id) == reference["best_fitness"]
+        workers = up.workers()
+        assert workers["verified"]["mismatches"] >= 2 and workers["verified"]["checked"] >= 3
+        trusted = [w["worker_id"] for w in workers["workers"] if w["live"] and not w["quarantined"]]
+        assert len(trusted) == 1
+        wait_for(lambda: {w["worker_id"]: w["evaluations"] for w in up.workers()["workers"]}[
+            trusted[0]] > 0, 30, "the honest worker's evaluations saved")  # every 2 s
+    finally:
+        for p in procs:
+            stop(p)
+        up.close()
+    engine = method_of(load_experiment(path))
+    store = open_store(up.db)
+    try:
+        state = engine.loads(store.get_run(run_id).engine_state or b"")
+    finally:
+        store.close()
+    assert population_sha256(engine, state) == reference["population_sha256"]
