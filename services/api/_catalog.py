@@ -33,15 +33,18 @@ class Catalog:
     def workers(self, live_only: bool = False) -> dict[str, Any]:
         snap = self.coordinator.snapshot()
         in_flight = snap["dispatcher"]["in_flight_by_worker"]
+        quarantined = snap["dispatcher"]["quarantined"]
         rows = [{"worker_id": w.worker_id, "host": w.host, "processes": w.processes,
                  "joined_at": w.joined_at, "left_at": w.left_at, "live": w.left_at is None,
                  "evaluations": w.evaluations, "throughput_evals_per_s": w.throughput,
-                 "jobs_in_flight": int(in_flight.get(w.worker_id, 0))}
+                 "jobs_in_flight": int(in_flight.get(w.worker_id, 0)),
+                 "quarantined": quarantined.get(w.worker_id)}
                 for w in self.coordinator.store.list_workers(live_only)]
         d = snap["dispatcher"]
         return {"workers": rows, "live_processes": self.coordinator.worker_processes(),
                 "jobs_pending": d["pending"], "jobs_in_flight": d["in_flight"],
-                "held_polls": d["held_polls"], "bad_messages": snap["bad_messages"]}
+                "held_polls": d["held_polls"], "bad_messages": snap["bad_messages"],
+                "verified": snap["verified"]}
 
     @staticmethod
     def environment_names() -> list[str]:
