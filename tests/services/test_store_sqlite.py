@@ -28,9 +28,9 @@ from services.store import (
     GenerationRecord,
     IndividualRecord,
     MemoryStore,
-    SQLAlchemyStore,
     RequestedValidationRecord,
     RunRecord,
+    SQLAlchemyStore,
     StoreError,
     open_store,
 )
