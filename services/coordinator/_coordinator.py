@@ -12,9 +12,11 @@ import contextlib
 import gc
 import logging
 import queue
+import socket
 import threading
 import time
 import uuid
+from pathlib import Path
 from typing import Any
 
 from common.config import ExperimentConfig
@@ -41,7 +43,7 @@ class Coordinator:
 
     def __init__(self, store: Store, transport: Transport, lease_s: float = 120.0,
                  hold_s: float = 5.0, max_attempts: int = 5,
-                 verify: VerifyPolicy | None = None) -> None:
+                 verify: VerifyPolicy | None = None, grace_s: float = 10.0) -> None:
         self.store = store
         self.lease_s = lease_s
         self._lock = threading.RLock()
@@ -56,7 +58,7 @@ class Coordinator:
         self.verifier = Verifier(verify or VerifyPolicy(), on_mismatch=self.quarantine)
         self.sizing = JobSizing(self.worker_processes)
         self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
-                         on_left=self._left)
+                         on_left=self._left, grace_s=grace_s, gone=self._gone)
         self.transport = transport
         transport.open(self.gate)
         self._stop = threading.Event()
@@ -206,6 +208,20 @@ class Coordinator:
         self._event("worker_joined", {"worker_id": worker_id, "host": hello.host,
                                       "rejoined": known is not None})
 
+    def _gone(self, worker_id: str) -> bool:
+        """Whether a worker whose presence went is known to be dead: a process of this
+        machine that no longer runs (a stopped or busy one runs). Of another machine,
+        nothing is known."""
+        with self._lock:
+            hello = self._hellos.get(worker_id)
+        if hello is None or hello.host != socket.gethostname() or not hello.pid:
+            return False
+        try:  # the state after the command's closing parenthesis: Z zombie, X dead
+            state = Path(f"/proc/{hello.pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            return True
+        return state in ("Z", "X")
+
     def _left(self, worker_id: str) -> None:
         with self._lock:
             w = self._workers.get(worker_id)
@@ -251,10 +267,11 @@ class Coordinator:
                             w["evaluations"], w["evaluations"] / max(alive, 1e-9))
 
     def _reap(self) -> None:
-        """Expire held polls and leases (every 0.1 s), whatever the transport."""
+        """Expire held polls, leases and graces (every 0.1 s), whatever the transport."""
         while not self._stop.wait(0.1):
             try:
                 self.dispatcher.reap()
+                self.gate.expire()
             except Exception:
                 log.exception("reaper failed")
 

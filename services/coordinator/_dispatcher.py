@@ -205,6 +205,15 @@ class Dispatcher:
         with self._lock:
             return worker_id in self._live
 
+    def worker_away(self, worker_id: str) -> None:
+        """A worker unreachable for now (maybe only busy): hand it nothing and answer its
+        held polls empty (a reply would be lost), but leave it the jobs it holds."""
+        with self._lock:
+            self._live.discard(worker_id)
+            for q in [q for q in self._polls if q.worker_id == worker_id]:
+                q.answer(b"")
+            self._polls = collections.deque(q for q in self._polls if q.worker_id != worker_id)
+
     def worker_left(self, worker_id: str) -> int:
         """Re-queue every job in flight on a worker that vanished; returns how many."""
         with self._lock:

@@ -60,7 +60,7 @@ class InProcessTransport(Transport):
         with self._lock:
             self._links.discard(link)
         if self._gate is not None:
-            self._gate.left(link.worker_id)
+            self._gate.left(link.worker_id, certain=True)  # closed: never merely busy
 
 
 class InProcessLink:
