@@ -54,12 +54,12 @@ def test_quick_evolution_is_reproducible_across_process_counts_and_beats_random_
     # the service's run loop behind --local gives what the plain ask/evaluate/tell loop gives
     assert one["population_sha256"] == reference["population_sha256"]
     assert one["genome_sha256"] == reference["genome_sha256"]
-    baseline = last_json(run("validate-controller", "random_walk", "--env", "stable",
+    baseline = last_json(run("validate", "random_walk", "--env", "stable",
                              "--start", "corner", "--json"))
     assert one["validation_success_rate"] >= 0.5
     assert one["validation_success_rate"] >= 3 * baseline["success_rate"]
     # the saved controller is a readable file that validates to the same success rate
-    again = last_json(run("validate-controller", str(out), "--json"))
+    again = last_json(run("validate", str(out), "--json"))
     assert again["success_rate"] == one["validation_success_rate"]
     assert out.read_text().startswith("# evolved by plumeforge: quick")
 
@@ -76,9 +76,9 @@ def test_simulate_prints_the_outcome_and_writes_the_picture(tmp_path: Path) -> N
 def test_bad_inputs_name_the_problem(tmp_path: Path) -> None:
     bad = tmp_path / "bad.txt"
     bad.write_text("if SO() then\n  moveUpwind(d = 0.5)\n")
-    proc = run("validate-controller", str(bad))
+    proc = run("validate", str(bad))
     assert proc.returncode == 2 and "bad.txt:1" in proc.stderr
-    proc = run("validate-controller", "random_walk", "--start", "middle")
+    proc = run("validate", "random_walk", "--start", "middle")
     assert proc.returncode == 2 and "middle" in proc.stderr and "corner" in proc.stderr
     proc = run("evolve", "quick")
     assert proc.returncode == 2 and "--local" in proc.stderr
@@ -102,7 +102,7 @@ def test_a_gpinfotaxis_controller_validates_with_the_scenarios_ei_parameters() -
     from plumeforge.cli import build_app
 
     app, cli = build_app(), CliRunner(env={"COLUMNS": "400"})
-    args = ["validate-controller", "alg_4_1", "--env", "stable", "--start", "corner",
+    args = ["validate", "alg_4_1", "--env", "stable", "--start", "corner",
             "--instances", "2", "--json"]
     default = cli.invoke(app, args)
     assert default.exit_code == 0, default.output

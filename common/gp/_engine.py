@@ -7,7 +7,7 @@ next pending genomes. All randomness comes from the PCG64 state stored in
 :class:`GPState`, so a coordinator that persists the state after every tell
 and evaluates genomes anywhere gets the same run as an in-process loop.
 
-One generation (thesis 3.2.1.1, 4.2; SPEC §4): the new population is the
+One generation (thesis 3.2.1.1, 4.2; docs/gp.md, "The ask/tell engine"): the new population is the
 ``elite_size`` best of the old one plus ``population_size − elite_size`` new
 genomes: 35 random immigrants (ramped half-and-half), 15 elitist immigrants
 (mutated copies of the best), and the rest by two size-2 tournaments,

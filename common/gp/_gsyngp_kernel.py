@@ -1,4 +1,5 @@
-"""Numba kernel of the GSynGP crossover (thesis Algorithms 3.1–3.5, SPEC §4).
+"""Numba kernel of the GSynGP crossover (thesis Algorithms 3.1–3.5; docs/gp.md,
+"GSynGP as implemented").
 
 One step makes a copy of A one operation closer to B, using the aligned
 columns of :func:`align`:
@@ -45,7 +46,8 @@ _DELETE, _INSERT, _REPLACE_F, _REPLACE_T = 0, 1, 2, 3
 @njit(cache=True)
 def merge_rows(nd_row: FloatArray, ni_row: FloatArray, categorical: BoolArray,
                pick: int) -> FloatArray:
-    """Parameters of the node replacing N_d by N_i (SPEC §4 item 6).
+    """Parameters of the node replacing N_d by N_i (thesis 3.1, extended GSynGP;
+    docs/gp.md, "GSynGP as implemented", item 6).
 
     Start from N_i's row (parameters only in N_d are dropped, only in N_i
     copied); shared numeric parameters take the mean; of the shared

@@ -74,7 +74,7 @@ def align(a: IntArray, b: IntArray) -> tuple[Int64Array, Int64Array, npt.NDArray
 @njit(cache=True)
 def distance_from_alignment(a: IntArray, b: IntArray, arity: IntArray, col_a: Int64Array,
                             col_b: Int64Array, common: npt.NDArray[np.bool_]) -> int:
-    """Equation 3.1: D = i + d + r_f + r_t (SPEC §4 item 5).
+    """Equation 3.1: D = i + d + r_f + r_t (docs/gp.md, "GSynGP as implemented", 4-5).
 
     i = min(B_f, B_t), d = min(A_f, A_t), r_f = A_f − d, r_t = A_t − d, with
     A_f, A_t (B_f, B_t) the function and terminal symbols of A (B) outside

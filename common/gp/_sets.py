@@ -1,4 +1,6 @@
-"""The three primitive sets of the thesis, as data (SPEC §3, §4; thesis 3.2.1.2, 4.2, 5.2).
+"""The three primitive sets of the thesis, as data (thesis 3.2.1.2, 4.2, 5.2).
+
+docs/gp.md, "Genome and primitive sets", describes them.
 
 All functions are binary. The thesis's symbolic-regression ``sin``, ``cos``,
 ``exp`` and ``lnmod`` act on "the left subtree" (3.2.1.2), i.e. they are

@@ -20,6 +20,7 @@ from plumeforge.cli import (
     _sim_commands,
     _worker_commands,
 )
+from plumeforge.cli._help import Group
 
 __all__ = ["build_app", "main"]
 
@@ -32,6 +33,7 @@ def build_app() -> typer.Typer:
     """The `plumeforge` command line with every command registered."""
     app = typer.Typer(
         name="plumeforge",
+        cls=Group,  # every command's help without Python types (plumeforge/cli/_help.py)
         help="Evolve robot odour-search strategies on a fast filament-plume simulator.",
         no_args_is_help=True,
         add_completion=False,

@@ -39,19 +39,23 @@ def _load(campaign: str, any_kind: bool = False) -> AnyCampaign:
 
 @campaign_app.command("run")
 def campaign_run(
-    campaign: Annotated[str, typer.Argument(help="a bundled campaign (configs/campaigns: "
-                                            "smoke, ...) or a YAML file")],
+    campaign: Annotated[str, typer.Argument(help="a bundled campaign ({campaigns}; "
+                                            "`plumeforge campaigns` describes them) or a "
+                                            "YAML file")],
     local: Annotated[bool, typer.Option("--local", help="run here, without a service "
-                                        "(`campaign submit` sends it to one)")] = False,
-    out: Annotated[Path | None, typer.Option("--out", help="report directory [default: "
-                                             "build/campaigns/NAME]")] = None,
+                                        "(required; `campaign submit` sends it to one)")]
+    = False,
+    out: Annotated[Path | None, typer.Option("--out", help="report directory",
+                                             show_default="build/campaigns/NAME")] = None,
     processes: Annotated[int | None, typer.Option("--processes", min=1, help="evaluating "
-                                                  "processes [default: one per core]")] = None,
+                                                  "processes", show_default="one per core")]
+    = None,
     concurrency: Annotated[int, typer.Option("--concurrency", min=1, help="runs evolving at "
                                              "once")] = 4,
     as_json: Annotated[bool, typer.Option("--json", help="print a JSON summary last")] = False,
 ) -> None:
-    """Evolve every trial of every cell, validate each trial's best, write the report."""
+    """Run a campaign here: evolve every trial of every cell, validate each trial's best,
+    write the report (`campaign submit` sends it to a running `plumeforge up` instead)."""
     from common.campaign import BenchmarkCampaign, write_campaign_report
 
     if not local:
@@ -96,10 +100,10 @@ def _run_evolution(config: CampaignConfig, workers: int,
 @campaign_app.command("report")
 def campaign_report(
     results: Annotated[Path, typer.Argument(help="a directory `campaign run` wrote")],
-    out: Annotated[Path | None, typer.Option("--out", help="where to write [default: the "
-                                             "same directory]")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="where to write",
+                                             show_default="RESULTS")] = None,
     statistics: Annotated[str | None, typer.Option(
-        "--statistics", help="a campaign (bundled name or YAML) whose comparisons, alpha, "
+        "--statistics", help="a campaign ({campaigns}, or a YAML file) whose comparisons, alpha, "
         "normality and wilcoxon settings to use instead of the stored ones; its cells "
         "must be the same")] = None,
 ) -> None:
@@ -127,11 +131,13 @@ def campaign_report(
 
 @campaign_app.command("submit")
 def campaign_submit(
-    campaign: Annotated[str, typer.Argument(help="a bundled campaign or a YAML file")],
+    campaign: Annotated[str, typer.Argument(help="a bundled campaign ({campaigns}) or a YAML "
+                                            "file, read here")],
     url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the campaign as JSON")] = False,
 ) -> None:
-    """Start a campaign on a service; its base experiment is read here and sent whole."""
+    """Send a campaign to a running `plumeforge up` and print its id (`campaign run NAME
+    --local` runs it here instead); its base experiment is read here and sent whole."""
     config = _load(campaign)
     body = config.model_copy(update={"base": config.base_experiment().model_dump(mode="json")})
     created = _call(url, token, "POST", "/api/campaigns", json=body.model_dump(mode="json"))
@@ -199,13 +205,15 @@ def campaign_fetch(
 
 
 def bench_campaign_command(
-    trials: Annotated[int, typer.Option("--trials", min=1)] = 30,
-    population: Annotated[int, typer.Option("--population", min=10)] = 500,
+    trials: Annotated[int, typer.Option("--trials", min=1, help="trials in the cell")] = 30,
+    population: Annotated[int, typer.Option("--population", min=10, help="individuals")] = 500,
     generations: Annotated[int, typer.Option("--generations", min=1)] = 100,
     workers: Annotated[int, typer.Option("--workers", min=1, help="local worker "
                                          "processes")] = 2,
-    environment: Annotated[str, typer.Option("--environment")] = "stable",
-    start: Annotated[str, typer.Option("--start")] = "corner",
+    environment: Annotated[str, typer.Option("--environment", help="environment: "
+                                             "{environments}, or a YAML file")] = "stable",
+    start: Annotated[str, typer.Option("--start", help="start region of the environment: "
+                                       "{starts}")] = "corner",
     concurrency: Annotated[int, typer.Option("--concurrency", min=1, help="runs evolving "
                                              "at once")] = 4,
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,

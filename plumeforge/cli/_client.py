@@ -1,4 +1,5 @@
-"""The command-line client of the REST API (httpx): submit, runs, watch, best, validate, workers.
+"""The command-line client of the REST API (httpx): submit, runs, watch, best, workers, and
+the run side of `validate` (`validate_run`).
 
 Every command takes ``--url`` (default ``$PLUMEFORGE_URL`` or
 http://127.0.0.1:8000) and ``--token`` (default ``$PLUMEFORGE_API_TOKEN``).
@@ -11,11 +12,18 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Iterator
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import typer
 
-__all__ = ["register", "sse_events"]
+__all__ = ["register", "sse_events", "validate_run"]
+
+# services.store.RunStatus (not imported: services.store costs most of a second to import;
+# tests/test_cli_help.py checks the two agree)
+RunStatus = Literal["queued", "running", "paused", "cancelled", "finished", "failed"]
+RunArg = Annotated[str, typer.Argument(metavar="RUN", help="a run id (`plumeforge runs` lists "
+                                       "them)")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print it as JSON")]
 
 UrlOpt = Annotated[str, typer.Option("--url", envvar="PLUMEFORGE_URL",
                                      help="the API of a `plumeforge up`")]
@@ -120,13 +128,34 @@ def _watch(url: str, token: str | None, run: dict[str, Any]) -> dict[str, Any]:
     return run
 
 
+def validate_run(url: str, token: str | None, run_id: str, instances: int,
+                 as_json: bool) -> None:
+    """`validate RUN`: the server validates the run's best on `instances` instances."""
+    job = _call(url, token, "POST", f"/api/runs/{run_id}/validations",
+                json={"instances": instances})
+    typer.echo(f"validating the best of run {run_id} on {instances} instance(s) "
+               f"(validation {job['validation_id']})...", err=True)
+    while job["status"] == "running":
+        time.sleep(0.5)
+        job = _call(url, token, "GET", f"/api/runs/{run_id}/validations/{job['validation_id']}")
+    if job["status"] != "finished":
+        typer.echo(f"validation failed: {job['error']}", err=True)
+        raise typer.Exit(1)
+    if as_json:
+        typer.echo(json.dumps(job["result"]))
+    else:
+        _print_validation(job["result"])
+
+
 def register(app: typer.Typer, bench: typer.Typer) -> None:
     @app.command()
-    def submit(experiment: Annotated[str, typer.Argument(help="bundled name or YAML path")],
+    def submit(experiment: Annotated[str, typer.Argument(
+                   help="a bundled experiment ({experiments}) or a YAML file, read here")],
                url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
                watch: Annotated[bool, typer.Option("--watch", help="follow it to the end")]
                = False) -> None:
-        """Submit an experiment to a running `plumeforge up`; prints the run id."""
+        """Send an experiment to a running `plumeforge up` and print the run id (`evolve
+        EXPERIMENT --local` runs it here instead)."""
         run = _call(url, token, "POST", "/api/runs", json=_load_experiment_json(experiment))
         typer.echo(run["run_id"])
         if watch:
@@ -134,8 +163,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
 
     @app.command()
     def runs(url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
-             status: Annotated[str | None, typer.Option("--status")] = None,
-             as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+             status: Annotated[RunStatus | None, typer.Option(
+                 "--status", help="only the runs in this state")] = None,
+             as_json: JsonOpt = False) -> None:
         """List the runs of a `plumeforge up`."""
         page = _call(url, token, "GET", "/api/runs",
                      params={"status": status} if status else {})
@@ -148,7 +178,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                        f"{r['generations_done']}/{r['generations']}{best}")
 
     @app.command()
-    def watch(run_id: Annotated[str, typer.Argument(metavar="RUN")],
+    def watch(run_id: RunArg,
               url: UrlOpt = DEFAULT_URL, token: TokenOpt = None) -> None:
         """Follow a run (progress by generation, best fitness, evaluations/s) until it ends."""
         _watch(url, token, _call(url, token, "GET", f"/api/runs/{run_id}"))
@@ -156,10 +186,10 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         typer.echo(f"run {run_id}: {run['status']}, {run['generations_done']} generation(s)")
 
     @app.command()
-    def best(run_id: Annotated[str, typer.Argument(metavar="RUN")],
+    def best(run_id: RunArg,
              url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
              plain: Annotated[bool, typer.Option("--plain", help="with introns")] = False,
-             as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+             as_json: JsonOpt = False) -> None:
         """The best controller of a run, rendered (introns removed unless --plain)."""
         ind = _call(url, token, "GET", f"/api/runs/{run_id}/best")
         if as_json:
@@ -169,32 +199,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                    f"{ind['fitness']:.4f}")
         typer.echo(ind["code"] if plain else ind["code_simplified"])
 
-    @app.command("validate")
-    def validate_run(run_id: Annotated[str, typer.Argument(metavar="RUN")],
-                     url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
-                     instances: Annotated[int, typer.Option("--instances", min=1, max=1000)]
-                     = 30,
-                     as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
-        """Validate a run's best on N instances (on the server) and print the outcome."""
-        job = _call(url, token, "POST", f"/api/runs/{run_id}/validations",
-                    json={"instances": instances})
-        typer.echo(f"validating the best of run {run_id} on {instances} instance(s) "
-                   f"(validation {job['validation_id']})...", err=True)
-        while job["status"] == "running":
-            time.sleep(0.5)
-            job = _call(url, token, "GET",
-                        f"/api/runs/{run_id}/validations/{job['validation_id']}")
-        if job["status"] != "finished":
-            typer.echo(f"validation failed: {job['error']}", err=True)
-            raise typer.Exit(1)
-        if as_json:
-            typer.echo(json.dumps(job["result"]))
-        else:
-            _print_validation(job["result"])
-
     @app.command()
     def workers(url: UrlOpt = DEFAULT_URL, token: TokenOpt = None,
-                as_json: Annotated[bool, typer.Option("--json")] = False) -> None:
+                as_json: JsonOpt = False) -> None:
         """Workers of a `plumeforge up`: live and past, throughput, jobs in flight."""
         out = _call(url, token, "GET", "/api/workers")
         if as_json:

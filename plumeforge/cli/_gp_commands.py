@@ -4,28 +4,28 @@ from __future__ import annotations
 
 import json
 import statistics
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
-_PROBLEMS = ("santa_fe", "los_altos", "koza1", "koza3", "paige1", "keijzer12")
-_ALGORITHMS = ("sgp", "g1", "gr", "gh")
-
-
-def _choice(value: str, allowed: tuple[str, ...], hint: str) -> str:
-    if value not in allowed:
-        raise typer.BadParameter(f"{value!r} is not one of {', '.join(allowed)}",
-                                 param_hint=hint)
-    return value
+# common.gp.benchmarks: PROBLEMS and the algorithms of run_trial (tests/test_cli_help.py
+# checks they agree; the CLI does not import common.gp until a command runs)
+Problem = Literal["santa_fe", "los_altos", "koza1", "koza3", "paige1", "keijzer12"]
+Algorithm = Literal["sgp", "g1", "gr", "gh"]
 
 
 def gp_benchmark(
-    problem: Annotated[str, typer.Option("--problem", help="|".join(_PROBLEMS))] = "santa_fe",
-    algorithm: Annotated[str, typer.Option("--algorithm", help="|".join(_ALGORITHMS))] = "g1",
+    problem: Annotated[Problem, typer.Option("--problem",
+                                             help="the chapter-3 benchmark (docs/gp.md)")]
+    = "santa_fe",
+    algorithm: Annotated[Algorithm, typer.Option(
+        "--algorithm", help="standard GP (sgp), or GSynGP "
+        "crossover taking 1 step (g1), a random number (gr) or half (gh) of the distance "
+        "towards the other parent (docs/gp.md)")] = "g1",
     trials: Annotated[int, typer.Option("--trials", min=1, help="independent trials")] = 10,
     generations: Annotated[int, typer.Option("--generations", min=0,
                                              help="generations after the initial one")] = 100,
-    population: Annotated[int, typer.Option("--population", min=10)] = 500,
+    population: Annotated[int, typer.Option("--population", min=10, help="individuals")] = 500,
     seed: Annotated[int, typer.Option("--seed", min=0, help="trial i uses seed+i")] = 0,
     as_json: Annotated[bool, typer.Option("--json", help="one JSON object per trial")] = False,
 ) -> None:
@@ -36,14 +36,12 @@ def gp_benchmark(
     """
     from common.gp.benchmarks import REGRESSION_TARGETS, run_trial
 
-    _choice(problem, _PROBLEMS, "--problem")
-    _choice(algorithm, _ALGORITHMS, "--algorithm")
     rows = []
     train: list[float] = []
     tests: list[float] = []
     sizes: list[float] = []
     for i in range(trials):
-        r = run_trial(problem, algorithm, generations, population, seed + i)  # type: ignore[arg-type]
+        r = run_trial(problem, algorithm, generations, population, seed + i)
         row = {"trial": i, "seed": seed + i, "best_train": r.best_train,
                "best_test": r.best_test, "mean_final_size": round(r.mean_final_size, 2),
                "best_size": r.best_size, "mean_steps": round(r.mean_steps, 3),

@@ -11,9 +11,11 @@ from plumeforge.cli._output import print_figures
 
 def bench_infotaxis_command(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
-    repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
-    steps: Annotated[int, typer.Option("--steps", min=100)] = 20_000,
-    episodes: Annotated[int, typer.Option("--episodes", min=1)] = 30,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repeats")] = 5,
+    steps: Annotated[int, typer.Option("--steps", min=100, help="Infotaxis steps timed")]
+    = 20_000,
+    episodes: Annotated[int, typer.Option("--episodes", min=1, help="600 s episodes per "
+                                          "repeat")] = 30,
     synthetic: Annotated[bool, typer.Option(
         "--synthetic", help="add the synthetic-world sanity check (100 searches per model)")
     ] = False,

@@ -13,8 +13,7 @@ __all__ = ["bundled", "register"]
 # kind: (folder of configs/, file suffix, what `--help` says)
 _KINDS = {
     "experiments": ("experiments", ".yaml", "experiments (`evolve NAME --local`, `submit NAME`)"),
-    "controllers": ("controllers", ".txt", "controllers (`simulate NAME`, `validate-controller "
-                                           "NAME`)"),
+    "controllers": ("controllers", ".txt", "controllers (`simulate NAME`, `validate NAME`)"),
     "environments": ("environments", ".yaml", "environments (`--env NAME`)"),
     "campaigns": ("campaigns", ".yaml", "campaigns (`campaign run NAME --local`)"),
 }

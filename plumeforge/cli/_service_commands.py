@@ -8,13 +8,16 @@ import os
 import signal
 import threading
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import typer
 
 from plumeforge.cli._output import print_figures
 
-__all__ = ["register"]
+__all__ = ["LogLevel", "register"]
+
+LogLevel = Literal["DEBUG", "INFO", "WARNING", "ERROR"]
+LOG_LEVEL_HELP = "what is logged (case-insensitive)"
 
 
 def run_summary(store: Any, run_id: str) -> dict[str, Any]:
@@ -113,32 +116,48 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         router: Annotated[str | None, typer.Option("--router",
                                                    help="use this router instead of embedding")]
         = None,
-        submit: Annotated[list[str] | None, typer.Option("--submit",
-                                                         help="experiment to start (repeatable)")]
+        submit: Annotated[list[str] | None, typer.Option(
+            "--submit", help="an experiment to start: a bundled name (`plumeforge experiments` "
+            "lists them) or a YAML file; repeatable")]
         = None,
         exit_when_done: Annotated[bool, typer.Option("--exit-when-done",
                                                      help="stop when no run is left")] = False,
         as_json: Annotated[bool, typer.Option("--json", help="print each run's summary")]
         = False,
-        prefix: Annotated[str, typer.Option("--prefix")] = "plumeforge",
-        log_level: Annotated[str, typer.Option("--log-level")] = "WARNING",
+        prefix: Annotated[str, typer.Option("--prefix", help="key prefix of the deployment "
+                                            "(its workers give the same)")] = "plumeforge",
+        log_level: Annotated[LogLevel, typer.Option("--log-level", case_sensitive=False,
+                                                    help=LOG_LEVEL_HELP)] = "WARNING",
         zenoh_config: Annotated[str | None, typer.Option(
-            "--zenoh-config", help="Zenoh JSON5 file merged under the session (auth, TLS)")]
-        = None,
+            "--zenoh-config", envvar="PLUMEFORGE_ZENOH_CONFIG",
+            help="Zenoh JSON5 file merged under the session (auth, TLS); the local workers "
+                 "get it too")] = None,
         host: Annotated[str | None, typer.Option(
-            "--host", help="API bind address [default: $PLUMEFORGE_HOST or 127.0.0.1]")]
+            "--host", help="API bind address", show_default="$PLUMEFORGE_HOST or 127.0.0.1")]
         = None,
         port: Annotated[int | None, typer.Option(
-            "--port", min=0, max=65535, help="API port [default: $PLUMEFORGE_PORT or 8000]")]
-        = None,
+            "--port", min=0, max=65535, help="API port",
+            show_default="$PLUMEFORGE_PORT or 8000")] = None,
         no_api: Annotated[bool, typer.Option("--no-api", help="do not serve the REST API")]
         = False,
         max_attempts: Annotated[int, typer.Option(
             "--max-attempts", min=1, max=1000,
             help="attempts a job gets (errors, lost workers, expired leases) before its "
                  "run fails")] = 5,
+        verify_fraction: Annotated[float, typer.Option(
+            "--verify-fraction", min=0.0, max=1.0,
+            help="share of results the coordinator evaluates again to check the workers "
+                 "(docs/service.md, Verified results)")] = 0.02,
+        verify_new_best: Annotated[bool, typer.Option(
+            "--verify-new-best/--no-verify-new-best",
+            help="evaluate again every result that would be a run's new best")] = True,
+        worker_grace: Annotated[float, typer.Option(
+            "--worker-grace", min=0.0, max=3600.0,
+            help="seconds an unreachable worker keeps its jobs before it counts as gone (a "
+                 "busy machine's link lease can run out)")] = 10.0,
     ) -> None:
-        """Coordinator + in-process Zenoh router + local workers + REST API, on a SQLite file.
+        """The service: coordinator, in-process Zenoh router, local workers and REST API, on
+        a SQLite file (`submit`, `campaign submit` and the dashboard send it work).
 
         The dashboard and API are served on http://127.0.0.1:8000 (API docs at /docs)
         unless --no-api."""
@@ -146,7 +165,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         from common.wire import Keys
         from services.api import Settings
         from services.campaigns import CampaignManager
-        from services.coordinator import Coordinator, ZenohTransport
+        from services.coordinator import Coordinator, VerifyPolicy, ZenohTransport
         from services.store import open_store
         from workers import start_worker_processes
 
@@ -159,14 +178,17 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         store = open_store(db)
         transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,
                                    connect=router, config_file=zenoh_config)
-        coordinator = Coordinator(store, transport, max_attempts=max_attempts)
+        coordinator = Coordinator(store, transport, max_attempts=max_attempts,
+                                  verify=VerifyPolicy(verify_fraction, verify_new_best),
+                                  grace_s=worker_grace)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
         campaigns = CampaignManager(coordinator, Settings().campaign_concurrency)
         campaigns.start()  # every campaign left running goes on
         endpoint = router or zenoh_endpoint
         api = None if no_api else _start_api(coordinator, campaigns, host, port, log_level)
-        procs = start_worker_processes(endpoint, workers, prefix, log_level) if workers else []
+        procs = (start_worker_processes(endpoint, workers, prefix, log_level, zenoh_config)
+                 if workers else [])
         typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
                    f"kernels: about a minute)", err=True)
@@ -198,7 +220,10 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
     @bench.command("service")
     def bench_service_command(
         as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
-        experiment: Annotated[str, typer.Option("--experiment")] = "g1_stable_corner",
+        experiment: Annotated[str, typer.Option(
+            "--experiment", help="a bundled experiment (`plumeforge experiments` lists them) "
+            "or a YAML file")]
+        = "g1_stable_corner",
         generations: Annotated[int, typer.Option(
             "--generations", min=3, help="generations per run (generation 0 is not timed)")] = 8,
         rounds: Annotated[int, typer.Option(

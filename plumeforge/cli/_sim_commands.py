@@ -9,7 +9,7 @@ import typer
 
 from plumeforge.cli._output import FIGURE_HELP, print_figures
 
-EnvOpt = Annotated[str, typer.Option("--env", help="environment name or YAML path")]
+EnvOpt = Annotated[str, typer.Option("--env", help="environment: {environments}, or a YAML file")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="instance seed", min=0)]
 
 
@@ -44,8 +44,10 @@ def plume(
 def demo(
     env: EnvOpt = "stable",
     seed: SeedOpt = 1,
-    start: Annotated[str, typer.Option("--start", help="start region")] = "corner",
-    robots: Annotated[int, typer.Option("--robots", min=1, max=64)] = 3,
+    start: Annotated[str, typer.Option("--start", help="start region of the environment: "
+                                       "{starts}")] = "corner",
+    robots: Annotated[int, typer.Option("--robots", min=1, max=64, help="robots searching "
+                                        "at once")] = 3,
     out: Annotated[Path, typer.Option("--out", help=FIGURE_HELP)] = Path("demo.png"),
 ) -> None:
     """Run the scripted surge/cast controller on one instance and draw the searches."""
@@ -79,8 +81,9 @@ def demo(
 
 def bench_sim_command(
     as_json: Annotated[bool, typer.Option("--json", help="end with one JSON line")] = False,
-    repeats: Annotated[int, typer.Option("--repeats", min=1)] = 5,
-    episodes: Annotated[int, typer.Option("--episodes", min=1)] = 200,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repeats")] = 5,
+    episodes: Annotated[int, typer.Option("--episodes", min=1, help="episodes per repeat")]
+    = 200,
 ) -> None:
     """Generation time and memory per instance; playback × real time (stable, meandering)."""
     from common.benchmarking import bench_sim
