@@ -38,13 +38,15 @@ class Catalog:
                  "joined_at": w.joined_at, "left_at": w.left_at, "live": w.left_at is None,
                  "evaluations": w.evaluations, "throughput_evals_per_s": w.throughput,
                  "jobs_in_flight": int(in_flight.get(w.worker_id, 0)),
+                 "unreachable": w.worker_id in snap["away"],
                  "quarantined": quarantined.get(w.worker_id)}
                 for w in self.coordinator.store.list_workers(live_only)]
         d = snap["dispatcher"]
         return {"workers": rows, "live_processes": self.coordinator.worker_processes(),
                 "jobs_pending": d["pending"], "jobs_in_flight": d["in_flight"],
                 "held_polls": d["held_polls"], "bad_messages": snap["bad_messages"],
-                "verified": snap["verified"]}
+                "results_by_path": snap["results_by_path"],
+                "back_within_grace": snap["back_within_grace"], "verified": snap["verified"]}
 
     @staticmethod
     def environment_names() -> list[str]:
@@ -106,6 +108,34 @@ class Catalog:
             raise NotFoundError(f"unknown experiment; allowed: {', '.join(names)}",
                                 ["path", "name"], name)
         return load_experiment(name)
+
+    @staticmethod
+    def experiment_schema() -> dict[str, Any]:
+        """What a form needs to build an experiment: the JSON schema of POST /api/runs's
+        body, with the allowed values of `method`, `environment` and `start` filled in
+        (the model takes any name and the service checks it), which fields each method
+        reads alone, and each environment's starts."""
+        from common.evolution import METHODS
+        from services.api._schemas import ExperimentIn
+
+        schema = ExperimentIn.model_json_schema()
+        starts = {name: sorted(load_environment(name).start_regions)
+                  for name in environment_names()}
+        props = schema["properties"]
+        props["method"]["enum"] = list(METHODS)
+        props["environment"]["enum"] = list(starts)
+        props["start"]["enum"] = sorted({s for names in starts.values() for s in names})
+        own = {name: list(cls.parameters) for name, cls in METHODS.items()}
+        specific = {f for fields in own.values() for f in fields}
+        return {"schema": schema, "methods": own,
+                "shared": [f for f in props if f not in specific], "starts": starts}
+
+    @staticmethod
+    def campaign_schema() -> dict[str, Any]:
+        """The JSON schema of a campaign config (POST /api/campaigns) and its metrics."""
+        from common.campaign import METRICS, CampaignConfig
+
+        return {"schema": CampaignConfig.model_json_schema(), "metrics": dict(METRICS)}
 
     def filaments(self, name: str, seed: int, stride: int) -> dict[str, Any]:
         """The live filaments of instance `seed` every `stride` frames: frame k's are

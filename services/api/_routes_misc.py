@@ -1,4 +1,4 @@
-"""/api/workers, /api/experiments, /api/environments, /api/events, /api/health,
+"""/api/workers, /api/experiments, /api/schema, /api/environments, /api/events, /api/health,
 /api/version."""
 
 from __future__ import annotations
@@ -70,6 +70,21 @@ def experiment(request: Request, name: Name) -> dict[str, Any]:
     """One template as the JSON that POST /api/runs takes."""
     exp = _catalog(request).experiment(name)
     return dict(exp.model_dump(mode="json", exclude_none=True))
+
+
+@router.get("/schema/experiment", tags=["experiments"])
+def experiment_schema() -> dict[str, Any]:
+    """`schema`: the JSON schema of POST /api/runs's body, with the allowed `method`,
+    `environment` and `start` values as enums; `methods`: the fields each method reads
+    alone (the others, `shared`, every method reads); `starts`: each environment's."""
+    return Catalog.experiment_schema()
+
+
+@router.get("/schema/campaign", tags=["campaigns"])
+def campaign_schema() -> dict[str, Any]:
+    """`schema`: the JSON schema of a campaign config (POST /api/campaigns); `metrics`:
+    what a trial measures (key: label with its unit), the values of `compare.metrics`."""
+    return Catalog.campaign_schema()
 
 
 @router.get("/environments", tags=["environments"], responses=links(

@@ -1,5 +1,5 @@
 // plumeforge dashboard: runs, a run's live curves, controller and trajectory replay, the
-// controller editor, campaigns, and workers. Plain ES modules, no build step, no third-party code.
+// controller editor, runs compared side by side, campaigns, and workers. Plain ES modules, no build step, no third-party code.
 // Everything comes from the REST API; live updates come from one EventSource (/api/events).
 // This module is the router: it reads the hash, gives the view a fresh context and tears
 // the previous one down. Each view is its own module under views/.
@@ -7,6 +7,7 @@ import { flash } from "./api.js";
 import { el } from "./dom.js";
 import { connect, subscribe } from "./events.js";
 import { campaignView, campaignsView } from "./views/campaigns.js";
+import { compareView } from "./views/compare.js";
 import { editorView } from "./views/editor.js";
 import { runView } from "./views/run.js";
 import { runsView } from "./views/runs.js";
@@ -55,6 +56,7 @@ async function route() {
     : parts[0] === "campaigns" && parts[1] ? "campaign" : parts[0];
   try {
     if (parts[0] === "workers") await workersView(ctx);
+    else if (parts[0] === "compare") await compareView(ctx, parts[1]);
     else if (parts[0] === "campaigns" && parts[1]) await campaignView(ctx, parts[1]);
     else if (parts[0] === "campaigns") await campaignsView(ctx);
     else if (parts[0] === "runs" && parts[1] && parts[2] === "editor") {

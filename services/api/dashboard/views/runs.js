@@ -1,78 +1,201 @@
-// #/runs: every run with its state, followed live, and the form that starts a run from a
-// bundled template (GET /api/experiments).
+// #/runs: every run, followed live, in a table sorted by any column (click its header),
+// filtered by any column (the boxes under the headers), tagged, downloadable as CSV/JSON;
+// rows ticked go to the compare view or get a tag. Above it, the full start form
+// (views/start-form.js): a template, then every field of the experiment.
 import { api, flash, liveWorkers } from "../api.js";
 import { controlButtons } from "../controls.js";
-import { el, num, rate, statusBadge } from "../dom.js";
+import { el, num, pct, rate, statusBadge } from "../dom.js";
+import { tableDownloads } from "../export.js";
+import { experimentForm } from "./start-form.js";
+
+/** "fitness F2 (lower is better)" -> "fitness F2": the unit beside a best value. */
+const unit = (label) => label.replace(/\s*\(.*\)\s*$/, "");
+const created = (t) => (t ? new Date(t * 1000).toLocaleString() : "—");
+
+// key, header, numeric?, the sort value, the text (filter, CSV); `cell` draws it
+const COLUMNS = [
+  { key: "name", label: "Run", value: (r) => r.run.name,
+    cell: (r) => el("a", { href: `#/runs/${r.run.run_id}` }, r.run.name) },
+  { key: "id", label: "Id", value: (r) => r.run.run_id, css: "muted" },
+  { key: "tags", label: "Tags", value: (r) => (r.run.tags || []).join("; ") },
+  { key: "method", label: "Method", value: (r) => r.run.method.title },
+  { key: "environment", label: "Environment", value: (r) => r.run.experiment.environment },
+  { key: "start", label: "Start", value: (r) => r.run.experiment.start },
+  { key: "robots", label: "Robots", num: true, value: (r) => r.run.experiment.robots },
+  { key: "status", label: "State", value: (r) => r.run.status,
+    cell: (r) => statusBadge(r.run.status) },
+  { key: "generation", label: "Generation", num: true, value: (r) => r.run.generations_done,
+    text: (r) => `${r.run.generations_done} / ${r.run.generations}`,
+    csv: [["Generations done", (r) => r.run.generations_done],
+          ["Generations", (r) => r.run.generations]] },
+  // the best value always with what it measures: GP fitness and an RMSE never share a
+  // unit silently; sorted by what it measures first, then by value
+  { key: "best", label: "Best (measure)", num: true, value: (r) => r.run.best_fitness,
+    group: (r) => r.run.method.fitness_label,
+    text: (r) => (r.run.best_fitness === null ? "—"
+      : `${num(r.run.best_fitness)} ${unit(r.run.method.fitness_label)}`),
+    cell: (r) => [el("span", { "data-col": "best" }, num(r.run.best_fitness)),
+                  r.run.best_fitness === null ? null : " ",
+                  r.run.best_fitness === null ? null : el("small", { class: "unit",
+                    "data-unit": r.run.method.fitness_label }, unit(r.run.method.fitness_label))],
+    title: (r) => r.run.method.fitness_label,
+    csv: [["Best", (r) => r.run.best_fitness],
+          ["Best measure", (r) => r.run.method.fitness_label]] },
+  { key: "success", label: "Validation success", num: true,
+    value: (r) => r.run.validation?.success_rate ?? null,
+    text: (r) => pct(r.run.validation?.success_rate),
+    title: (r) => (r.run.validation ? `on ${r.run.validation.instances} instances` : null),
+    csv: [["Validation success rate", (r) => r.run.validation?.success_rate ?? null]] },
+  { key: "rate", label: "Evaluations/s", num: true, value: (r) => rate(r.last),
+    text: (r) => (r.last ? num(rate(r.last), 0) : "—") },
+  { key: "workers", label: "Workers", num: true,
+    value: (r, w) => (r.run.status === "running" ? w : null),
+    text: (r, w) => (r.run.status === "running" ? String(w) : "—") },
+  { key: "created", label: "Created", value: (r) => r.run.created_at,
+    text: (r) => created(r.run.created_at), num: true,
+    csv: [["Created", (r) => new Date(r.run.created_at * 1000).toISOString()]] },
+];
+const textOf = (c, r, w) => (c.text ? c.text(r, w) : String(c.value(r, w) ?? "—"));
+
+/** A filter box's test: "<3", ">= 0.5", "=2" compare a numeric column's value, anything
+ * else is a case-insensitive part of the cell's text (a tag's column: of any tag). */
+function matcher(c, query) {
+  const q = query.trim();
+  if (!q) return null;
+  const m = /^(<=|>=|<|>|=)\s*(-?[\d.]+(?:e-?\d+)?)$/i.exec(q);
+  if (c.num && m) {
+    const x = Number(m[2]);
+    const ops = { "<": (v) => v < x, "<=": (v) => v <= x, ">": (v) => v > x,
+                  ">=": (v) => v >= x, "=": (v) => v === x };
+    return (r, w) => { const v = c.value(r, w); return v !== null && v !== undefined
+                                                       && ops[m[1]](v); };
+  }
+  const lower = q.toLowerCase();
+  return (r, w) => textOf(c, r, w).toLowerCase().includes(lower);
+}
+
+function compare(c, a, b, w) {
+  if (c.group) {
+    const g = String(c.group(a)).localeCompare(String(c.group(b)));
+    if (g) return g;
+  }
+  const x = c.value(a, w), y = c.value(b, w);
+  if (x === null || x === undefined) return y === null || y === undefined ? 0 : 1;
+  if (y === null || y === undefined) return -1; // no value: last either way
+  return c.num ? x - y : String(x).localeCompare(String(y), undefined, { numeric: true });
+}
 
 export async function runsView(ctx) {
   const view = ctx.view;
-  const templateSelect = el("select", { name: "template", id: "template" });
-  const desc = el("p", { class: "template-desc" });
-  const fields = {
-    name: el("input", { name: "name", placeholder: "optional", maxlength: "200" }),
-    population: el("input", { type: "number", name: "population", min: "2", step: "1" }),
-    generations: el("input", { type: "number", name: "generations", min: "1", step: "1" }),
-    seed: el("input", { type: "number", name: "seed", min: "0", step: "1" }),
-  };
-  let template = null, chosen = null;
-  const form = el("form", { class: "start", onsubmit: async (e) => {
-    e.preventDefault();
-    const body = { ...template };
-    for (const k of ["population", "generations", "seed"]) body[k] = Number(fields[k].value);
-    const name = fields.name.value.trim();
-    try {
-      const run = await api(`/api/runs${name ? `?name=${encodeURIComponent(name)}` : ""}`,
-                            { method: "POST", body });
-      flash(`run ${run.name} (${run.run_id}) started`, "info");
-      await refresh();
-    } catch (err) { flash(`the run was refused:\n${err.message}`); }
-  } },
-  el("label", {}, "experiment template", templateSelect),
-  el("label", {}, "name", fields.name), el("label", {}, "population", fields.population),
-  el("label", {}, "generations", fields.generations), el("label", {}, "seed", fields.seed),
-  el("button", { class: "primary", type: "submit" }, "Start run"), desc);
+  const rows = new Map(); // run_id -> {run, last generation}
+  const selected = new Set();
+  const filters = new Map(); // column key -> predicate
+  let sort = { key: null, dir: 1 }, workers = 0;
+
+  const form = await experimentForm(ctx, () => refresh());
   const tbody = el("tbody");
-  const table = el("table", { id: "runs" },
-    el("thead", {}, el("tr", {}, ...["Run", "Id", "State", "Generation", "Best fitness",
-                                      "Evaluations/s", "Workers", ""].map((h, i) =>
-      el("th", { class: i >= 3 && i <= 6 ? "num" : undefined }, h)))), tbody);
+  const heads = COLUMNS.map((c) => el("th", { class: c.num ? "num" : undefined,
+                                              "data-sort": c.key, "aria-sort": "none" },
+    el("button", { type: "button", class: "sort", title: `sort by ${c.label}`,
+                   onclick: () => {
+                     sort = { key: c.key, dir: sort.key === c.key ? -sort.dir : 1 };
+                     render();
+                   } }, c.label)));
+  const filterRow = el("tr", { class: "filters" }, el("th", {}),
+    ...COLUMNS.map((c) => el("th", {}, c.key === "workers" ? null : el("input", {
+      type: "search", "data-filter": c.key, "aria-label": `filter ${c.label}`,
+      placeholder: "filter", title: c.num ? "a part of the text, or <, <=, >, >=, = a number"
+        : "a part of the text",
+      oninput: (e) => { const f = matcher(c, e.target.value);
+                        if (f) filters.set(c.key, f); else filters.delete(c.key);
+                        render(); } }))), el("th", {}));
+  const allBox = el("input", { type: "checkbox", "aria-label": "select every row shown",
+    onchange: (e) => { for (const r of shown()) {
+      if (e.target.checked) selected.add(r.run.run_id); else selected.delete(r.run.run_id); }
+    render(); } });
+  const table = el("table", { id: "runs" }, el("thead", {},
+    el("tr", {}, el("th", {}, allBox), ...heads, el("th", {})), filterRow), tbody);
+  const count = el("span", { class: "muted", id: "runs-count" });
+  const compareButton = el("button", { type: "button", id: "compare-selected",
+    onclick: () => { location.hash = `#/compare/${[...selected].join(",")}`; } },
+    "Compare selected");
+  const tagInput = el("input", { id: "tag-input", placeholder: "tag", maxlength: "32",
+                                 "aria-label": "tag for the selected runs" });
+  const tagAction = (add) => ctx.guard(async () => {
+    const tag = tagInput.value.trim();
+    if (!tag) { flash("type a tag first"); return; }
+    await Promise.all([...selected].map((id) => {
+      const tags = rows.get(id)?.run.tags || [];
+      return setTags(id, add ? [...new Set([...tags, tag])] : tags.filter((t) => t !== tag));
+    }));
+    flash(`tag ${tag} ${add ? "added to" : "removed from"} ${selected.size} run(s)`, "info");
+  });
+  const addTag = el("button", { type: "button", id: "add-tag", onclick: tagAction(true) },
+                    "Add tag");
+  const removeTag = el("button", { type: "button", id: "remove-tag",
+                                   onclick: tagAction(false) }, "Remove tag");
+  const toolbar = el("div", { class: "table-tools" }, compareButton, tagInput, addTag,
+    removeTag, count, tableDownloads("runs", () => {
+      const cols = COLUMNS.flatMap((c) => c.csv || [[c.label, (r, w) => (c.num ? c.value(r, w)
+                                                                       : textOf(c, r, w))]]);
+      return { columns: cols.map(([label]) => label),
+               rows: shown().map((r) => cols.map(([, f]) => f(r, workers) ?? null)) };
+    }));
   view.append(el("h1", {}, "Runs"),
               el("section", { class: "card" }, el("h2", {}, "Start a run"), form),
-              el("section", { class: "card" }, el("div", { class: "scroll" }, table)));
+              el("section", { class: "card" }, toolbar, el("div", { class: "scroll" }, table)));
 
-  const templates = await api("/api/experiments");
-  templateSelect.append(...templates.map((t) => el("option", { value: t.name },
-    `${t.name} — ${t.method} ${t.environment}`)));
-  async function choose() {
-    if (chosen === templateSelect.value) return; // the same one again: keep what was typed
-    chosen = templateSelect.value;
-    template = await api(`/api/experiments/${chosen}`);
-    for (const k of ["population", "generations", "seed"]) fields[k].value = template[k];
-    desc.textContent = template.description || "";
+  async function setTags(id, tags) {
+    try {
+      const run = await api(`/api/runs/${id}`, { method: "PATCH", body: { tags } });
+      const row = rows.get(id);
+      if (row) row.run = { ...row.run, ...run };
+      render();
+    } catch (err) { flash(`the tags of ${id} were refused:\n${err.message}`); }
   }
-  templateSelect.addEventListener("change", ctx.guard(choose));
-  templateSelect.value = templates.some((t) => t.name === "quick") ? "quick" : templates[0].name;
-  await choose();
-
-  const rows = new Map(); // run_id -> {run, last generation}
-  let workers = 0;
+  function shown() {
+    const out = [...rows.values()].filter((r) => [...filters.values()].every(
+      (f) => f(r, workers)));
+    const c = COLUMNS.find((x) => x.key === sort.key);
+    if (c) out.sort((a, b) => sort.dir * compare(c, a, b, workers));
+    return out;
+  }
+  function tagCell(r) {
+    return el("span", { class: "tags" }, ...(r.run.tags || []).map((t) => el("span",
+      { class: "tag", "data-tag": t }, t, el("button", { type: "button", class: "untag",
+        title: `remove the tag ${t}`, "aria-label": `remove ${t}`,
+        onclick: () => setTags(r.run.run_id, r.run.tags.filter((x) => x !== t)) }, "×"))));
+  }
   function render() {
-    tbody.replaceChildren(...[...rows.values()].map(({ run, last }) => el("tr",
-      { "data-run": run.run_id },
-      el("td", {}, el("a", { href: `#/runs/${run.run_id}` }, run.name)),
-      el("td", { class: "muted" }, run.run_id),
-      el("td", {}, statusBadge(run.status)),
-      el("td", { class: "num", "data-col": "generation" },
-         `${run.generations_done} / ${run.generations}`),
-      el("td", { class: "num", "data-col": "best" }, num(run.best_fitness)),
-      el("td", { class: "num", "data-col": "rate" }, last ? num(rate(last), 0) : "—"),
-      el("td", { class: "num", "data-col": "workers" },
-         run.status === "running" ? String(workers) : "—"),
-      el("td", {}, controlButtons(run, refresh)))));
-    if (!rows.size) {
-      tbody.append(el("tr", {}, el("td", { colspan: "8", class: "muted" },
-                                   "no run yet: start one above")));
+    for (const th of heads) {
+      th.setAttribute("aria-sort", th.dataset.sort !== sort.key ? "none"
+        : sort.dir > 0 ? "ascending" : "descending");
     }
+    const list = shown();
+    tbody.replaceChildren(...list.map((r) => el("tr", { "data-run": r.run.run_id },
+      el("td", {}, el("input", { type: "checkbox", "data-select": r.run.run_id,
+        "aria-label": `select ${r.run.name}`, checked: selected.has(r.run.run_id),
+        onchange: (e) => { if (e.target.checked) selected.add(r.run.run_id);
+                           else selected.delete(r.run.run_id);
+                           update(); } })),
+      ...COLUMNS.map((c) => el("td", {
+        class: [c.num ? "num" : "", c.css || ""].join(" ").trim() || undefined,
+        "data-col": c.key === "best" ? "best-cell" : c.key, title: c.title?.(r) },
+        c.key === "tags" ? tagCell(r) : c.cell ? c.cell(r) : textOf(c, r, workers))),
+      el("td", {}, controlButtons(r.run, refresh)))));
+    if (!list.length) {
+      tbody.append(el("tr", {}, el("td", { colspan: String(COLUMNS.length + 2),
+        class: "muted" }, rows.size ? "no run matches the filters"
+          : "no run yet: start one above")));
+    }
+    update();
+  }
+  function update() {
+    for (const id of [...selected]) if (!rows.has(id)) selected.delete(id);
+    compareButton.disabled = selected.size < 2;
+    addTag.disabled = removeTag.disabled = selected.size === 0;
+    compareButton.textContent = `Compare selected (${selected.size})`;
+    count.textContent = `${tbody.querySelectorAll("tr[data-run]").length} of ${rows.size} runs`;
   }
   async function refresh() {
     const [page, w] = await Promise.all([api("/api/runs?limit=1000"), liveWorkers()]);
