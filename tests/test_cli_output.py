@@ -1,18 +1,31 @@
-"""What the commands print: validations (the duration only when a search succeeded),
-progress (off a terminal, a plain line per step) and the listings of bundled configs."""
+"""What the commands print: validations (the Wilson interval when the summary has it, the
+duration only when a search succeeded), progress (off a terminal, a plain line per step)
+and the listings of bundled configs."""
 
 from __future__ import annotations
 
 import json
 
 import pytest
+from statsmodels.stats.proportion import proportion_confint
 
+from common.controllers import ValidationResult
 from plumeforge.cli._output import generation_info, progress, validation_text
 
 
 def test_validation_text_names_the_rate_the_instances_and_the_duration() -> None:
     assert validation_text({"success_rate": 0.8, "instances": 30, "median_duration_s": 212.5}) \
         == "success rate 80.0% on 30 instance(s), median duration 212.5 s"
+
+
+def test_validation_text_gives_the_wilson_interval_of_the_summary() -> None:
+    episodes = [{"success": 1.0}] * 8 + [{"success": 0.0}] * 2
+    summary = ValidationResult(0.8, [200.0] * 8, 0.0, episodes).summary()
+    assert summary["successes"] == 8
+    low, high = proportion_confint(8, 10, method="wilson")
+    assert (summary["success_ci_low"], summary["success_ci_high"]) == (low, high)
+    assert validation_text(summary) == ("success rate 80.0% (95% CI 49–94%) on 10 "
+                                        "instance(s), median duration 200.0 s")
 
 
 def test_validation_text_without_a_success_says_so_instead_of_none() -> None:

@@ -4,6 +4,7 @@ See docs/controllers.md for the controller file format and the bundled
 thesis controllers.
 """
 
+from common.controllers._baseline import BASELINE_CONTROLLER, baseline_record
 from common.controllers._compile import (
     CompiledController,
     ControllerCompileError,
@@ -17,6 +18,7 @@ from common.controllers._evaluation import (
     ValidationResult,
     evaluate,
     validate,
+    wilson_interval,
 )
 from common.controllers._library import (
     PRIMITIVE_SETS,
@@ -30,6 +32,7 @@ from common.controllers._library import (
 from common.controllers._text import ControllerSyntaxError, parse_controller
 
 __all__ = [
+    "BASELINE_CONTROLLER",
     "PRIMITIVE_SETS",
     "CompiledController",
     "ControllerCompileError",
@@ -38,6 +41,7 @@ __all__ = [
     "EvaluationOutcome",
     "Scenario",
     "ValidationResult",
+    "baseline_record",
     "compile_controller",
     "controller_names",
     "controllers_dir",
@@ -49,5 +53,6 @@ __all__ = [
     "primitives_of",
     "run_episode",
     "validate",
+    "wilson_interval",
     "write_controller",
 ]

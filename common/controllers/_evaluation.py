@@ -14,6 +14,8 @@ numbers on 1 worker or 20.
 Validation runs a controller once on each of instances 0..n−1 (the
 scenario's "30 instances"), evaluation k on instance k, with poses and noise
 from fixed validation seeds, and a team succeeding when any robot arrives.
+Its success rate comes with the Wilson 95% interval of k successes in n
+instances: on 10 instances, 8 successes are 80% (49–94%).
 """
 
 from __future__ import annotations
@@ -105,6 +107,16 @@ def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generat
     return EvaluationOutcome(float(np.mean(values)), metrics)
 
 
+def wilson_interval(successes: int, n: int) -> tuple[float | None, float | None]:
+    """The Wilson 95% interval of a success rate (statsmodels; None, None when n = 0)."""
+    if n == 0:
+        return None, None
+    from statsmodels.stats.proportion import proportion_confint  # slow import: validations only
+
+    low, high = proportion_confint(successes, n, alpha=0.05, method="wilson")
+    return max(0.0, float(low)), min(1.0, float(high))
+
+
 @dataclass(frozen=True)
 class ValidationResult:
     """Validation of one controller on n instances of its scenario."""
@@ -116,8 +128,13 @@ class ValidationResult:
     trajectories: list[np.ndarray] | None = None
 
     def summary(self) -> dict[str, Any]:
+        """The figures, with the success rate's Wilson 95% interval over the n instances."""
         d = np.array(self.durations_s)
-        return {"success_rate": self.success_rate, "instances": len(self.episodes),
+        n = len(self.episodes)
+        successes = int(sum(e["success"] for e in self.episodes))
+        low, high = wilson_interval(successes, n)
+        return {"success_rate": self.success_rate, "instances": n, "successes": successes,
+                "success_ci_low": low, "success_ci_high": high,
                 "median_duration_s": float(np.median(d)) if d.size else None,
                 "mean_duration_s": float(d.mean()) if d.size else None,
                 "diversity_m": self.diversity_m}

@@ -25,10 +25,13 @@ def print_figures(result: dict[str, Any], as_json: bool) -> None:
 
 
 def validation_text(summary: dict[str, Any]) -> str:
-    """"success rate 80.0% on 30 instance(s), median duration 212.5 s" (the duration only
-    when a search succeeded)."""
-    duration = summary.get("median_duration_s")
-    return (f"success rate {summary['success_rate']:.1%} on {summary['instances']} "
+    """"success rate 80.0% (95% CI 49–94%) on 10 instance(s), median duration 212.5 s"
+    (the Wilson interval when the summary has it, the duration only when a search
+    succeeded)."""
+    duration, low = summary.get("median_duration_s"), summary.get("success_ci_low")
+    interval = (f" (95% CI {100 * low:.0f}–{100 * summary['success_ci_high']:.0f}%)"
+                if low is not None else "")
+    return (f"success rate {summary['success_rate']:.1%}{interval} on {summary['instances']} "
             "instance(s)" + (f", median duration {duration:.1f} s" if duration is not None
                              else ", no successful search"))
 

@@ -48,6 +48,7 @@ def create_app(settings: Settings, coordinator: Coordinator,
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         hub.start()
         manager.start()
+        validations.resume()  # what a stopped process left running starts again now
         try:
             yield
         finally:

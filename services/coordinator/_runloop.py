@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from common.config import ExperimentConfig
-from common.controllers import run_episode, validate
+from common.controllers import baseline_record, run_episode, validate
 from common.evolution import CachePlan, EvaluationCache, Method, generation_stats, method_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
@@ -436,10 +436,11 @@ def best_trajectory(method: Method, run_id: str, generation: int,
 
 def validate_best(method: Method, run_id: str, generation: int,
                   payload: dict[str, Any]) -> tuple[dict[str, Any], list[TrajectoryRecord]]:
-    """Validation of the final best on the scenario's instances, with trajectories."""
-    result = validate(method.controller(payload), method.scenario,
-                      method.exp.validation_instances, keep_trajectories=True)
-    summary = result.record()
+    """Validation of the final best on the scenario's instances, with trajectories, and the
+    random walk's on the same instances beside it (its baseline)."""
+    n = method.exp.validation_instances
+    result = validate(method.controller(payload), method.scenario, n, keep_trajectories=True)
+    summary = {**result.record(), "baseline": baseline_record(method.scenario, n)}
     records = [_trajectory_record(run_id, generation, "validation", k, t,
                                   {"instance_seed": k, **result.episodes[k]})
                for k, t in enumerate(result.trajectories or [])]

@@ -40,7 +40,9 @@ def test_submit_watch_best_validate(stack: Stack, tmp_path: Path) -> None:
                              "--json").stdout.splitlines()[-1])
     assert result["instances"] == 3 and 0.0 <= result["success_rate"] <= 1.0
     proc = _cli(stack, "validate", rid, "--instances", "3")
-    assert f"success rate {result['success_rate']:.1%} on 3 instance(s)" in proc.stdout
+    low, high = result["success_ci_low"], result["success_ci_high"]  # its Wilson interval
+    assert (f"success rate {result['success_rate']:.1%} (95% CI {100 * low:.0f}–"
+            f"{100 * high:.0f}%) on 3 instance(s)") in proc.stdout
     assert f"validating the best of run {rid} on 3 instance(s)" in proc.stderr  # not silent
 
 

@@ -224,7 +224,7 @@ def test_editor_validates_the_edited_controller_side_by_side(
     watched.set_token()
     original = page.input_value("#edited")
     best = api.get(f"/api/runs/{run_id}/best").json()
-    assert original == best["code"]
+    assert original == best["code_simplified"]  # edited without the introns
     # the chapter-6 move: change one parameter value (or, if the tree has none, the tree)
     edited, n = re.subn(r"= (-?\d+(\.\d+)?)", "= 0.75", original, count=1)
     if not n:
@@ -237,14 +237,20 @@ def test_editor_validates_the_edited_controller_side_by_side(
         cell = page.locator(f"#result-{side} [data-success]")
         cell.wait_for(timeout=180_000)
         shown[side] = float(cell.get_attribute("data-success") or "nan")
-        assert re.fullmatch(r"\d+ %", cell.inner_text())
-    expect(page.locator("#verdict")).to_contain_text("percentage points")
+        assert re.fullmatch(r"\d+ % \(95 % CI \d+–\d+ %\)", cell.inner_text())
+    expect(page.locator("#verdict")).to_contain_text("percentage points (McNemar exact p = ")
     # what the page shows is what the API computed, and the same as a fresh validation
     requested = api.get(f"/api/runs/{run_id}/validations").json()["requested"]
     by_source = {j["source"]: j for j in requested if j["instances"] == 3}
     assert by_source["controller"]["result"]["success_rate"] == shown["edited"]
     assert by_source[f"best of generation {best['generation']}"]["result"][
         "success_rate"] == shown["original"]
+    # the verdict's p-value is the API's exact McNemar test of these two, paired
+    ids = {by_source["controller"]["validation_id"],
+           by_source[f"best of generation {best['generation']}"]["validation_id"]}
+    [pair] = [c for c in api.get(f"/api/runs/{run_id}/validations").json()["comparisons"]
+              if {c["a"], c["b"]} == ids]
+    assert float(page.get_attribute("#verdict", "data-p") or "nan") == pair["mcnemar_p"]
     again = api.post(f"/api/runs/{run_id}/validations", json={"instances": 3,
                                                               "controller": edited})
     assert again.status_code == 202, again.text

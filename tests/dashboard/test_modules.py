@@ -80,9 +80,10 @@ def test_ei_run_pages_follow_the_method_view(stack: Stack, watched: Watched,
     assert (method["name"], method["individual"], method["code_views"]) == (
         "ei", "parameters", ["plain"])
     page = watched.goto(stack, f"#/runs/{run_id}")
-    expect(page.locator("h2", has_text="so far")).to_have_text("Best parameters so far")
-    expect(page.locator("[data-mode]")).to_have_count(0)  # no simplified / plain tabs
     best = api.get(f"/api/runs/{run_id}/best").json()
+    expect(page.locator("#best-title")).to_have_text(
+        f"Best parameters (final, generation {best['generation']})")
+    expect(page.locator("[data-mode]")).to_have_count(0)  # no simplified / plain tabs
     expect(page.locator("#best-code")).to_have_text(best["code"])
     exp = ei_run["experiment"]
     expect(page.locator("#view p.muted").first).to_contain_text(
@@ -96,13 +97,16 @@ def test_ei_run_pages_follow_the_method_view(stack: Stack, watched: Watched,
 
 
 def test_tree_run_pages_follow_the_method_view(stack: Stack, watched: Watched,
+                                               api: httpx.Client,
                                                finished_run: dict[str, Any]) -> None:
     run_id = finished_run["run_id"]
     method = finished_run["method"]
     assert (method["title"], method["individual"], method["code_views"]) == (
         "GP g1", "controller", ["simplified", "plain"])
     page = watched.goto(stack, f"#/runs/{run_id}")
-    expect(page.locator("h2", has_text="so far")).to_have_text("Best controller so far")
+    best = api.get(f"/api/runs/{run_id}/best").json()
+    expect(page.locator("#best-title")).to_have_text(
+        f"Best controller (final, generation {best['generation']})")
     expect(page.locator("[data-mode]")).to_have_text(["simplified", "plain"])
     expect(page.locator("[data-mode=simplified]")).to_have_attribute("aria-pressed", "true")
     expect(page.locator("#view p.muted").first).to_contain_text("GP g1 · stable / corner · ")
@@ -110,5 +114,5 @@ def test_tree_run_pages_follow_the_method_view(stack: Stack, watched: Watched,
     expect(page.locator("#view p.muted").first).to_contain_text(
         "Change any parameter (or the tree itself) in the thesis's notation, then validate "
         "the evolved and the edited controller")
-    expect(page.locator("#edited")).to_have_value(re.compile(r"\S"))
+    expect(page.locator("#edited")).to_have_value(best["code_simplified"])
     assert page.get_attribute("#edited", "style") is None  # the stylesheet's full height

@@ -38,8 +38,16 @@ export function flash(message, kind = "error") {
   flashBox.className = `flash ${kind === "error" ? "" : "info"}`;
   flashBox.hidden = false;
   clearTimeout(flash.timer);
-  flash.timer = setTimeout(() => { flashBox.hidden = true; }, kind === "error" ? 12000 : 5000);
+  flash.timer = setTimeout(clearFlash, kind === "error" ? 12000 : 5000);
 }
+
+/** Hide the flash box: what it said was about the page that is gone when the route changes
+ * (this module's listener runs before the router's, which may flash about the new page). */
+export function clearFlash() {
+  clearTimeout(flash.timer);
+  flashBox.hidden = true;
+}
+window.addEventListener("hashchange", clearFlash);
 
 /** How many workers are live now. */
 export async function liveWorkers() {

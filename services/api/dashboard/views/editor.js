@@ -1,7 +1,8 @@
 // #/runs/RUN/editor: the best individual's text, editable; the evolved and the edited one
-// validated side by side on the same instances 0..N−1.
+// validated side by side on the same instances 0..N−1, and paired instance by instance.
 import { api, flash } from "../api.js";
-import { el, num, pct } from "../dom.js";
+import { el, num } from "../dom.js";
+import { successText } from "./run.js";
 
 export async function editorView(ctx, runId) {
   const view = ctx.view;
@@ -15,10 +16,12 @@ export async function editorView(ctx, runId) {
   }
   const best = await api(`/api/runs/${runId}/best`);
   const method = run.method; // the method's own view: what an individual is, how to edit it
+  // a tree is edited in its simplified form (no introns) when the method has one
+  const code = method.code_views.includes("simplified") ? best.code_simplified : best.code;
   // a parameter vector is one short line; a tree takes the stylesheet's full height
   const text = el("textarea", { class: "code", id: "edited", spellcheck: "false",
     style: method.individual === "parameters" ? "min-height:5rem" : undefined });
-  text.value = best.code;
+  text.value = code;
   const instances = el("input", { type: "number", id: "instances", min: "1", max: "1000",
                                   value: String(Math.min(10, exp.validation_instances ?? 10)) });
   const go = el("button", { class: "primary", id: "validate" }, "Validate both");
@@ -34,7 +37,7 @@ export async function editorView(ctx, runId) {
     el("section", { class: "two" },
       el("div", { class: "card" }, el("h2", {}, `Evolved: best of generation ${best.generation}`
         + ` (fitness ${num(best.fitness)})`), results.original,
-         el("pre", { class: "code" }, best.code)),
+         el("pre", { class: "code", id: "evolved" }, code)),
       el("div", { class: "card" }, el("h2", {}, "Edited"), results.edited, text)));
 
   function show(box, job) {
@@ -49,9 +52,9 @@ export async function editorView(ctx, runId) {
     }
     const r = job.result;
     box.replaceChildren(el("dl", {},
-      el("dt", {}, "success rate"),
-      el("dd", { class: "big", "data-success": String(r.success_rate) }, pct(r.success_rate)),
-      el("dt", {}, "instances"), el("dd", {}, String(r.instances)),
+      el("dt", {}, "success rate (95 % CI)"),
+      el("dd", { class: "big", "data-success": String(r.success_rate) }, successText(r)),
+      el("dt", {}, "successes"), el("dd", {}, `${r.successes} of ${r.instances}`),
       el("dt", {}, "mean time to source"), el("dd", {}, `${num(r.mean_duration_s, 1)} s`),
       el("dt", {}, "median time to source"), el("dd", {}, `${num(r.median_duration_s, 1)} s`),
       el("dt", {}, "times of the successes"),
@@ -67,22 +70,34 @@ export async function editorView(ctx, runId) {
     }
     return job;
   }
+  /** "edited − evolved: −20 percentage points (McNemar exact p = 0.50, 5 paired
+   * instances: not significant)", from the API's pairing of the two validations. */
+  async function judge(edited, evolved) {
+    const { comparisons } = await api(`/api/runs/${runId}/validations`);
+    const pair = comparisons.find((c) => (c.a === edited.validation_id
+      && c.b === evolved.validation_id) || (c.a === evolved.validation_id
+      && c.b === edited.validation_id));
+    const d = edited.result.success_rate - evolved.result.success_rate;
+    const points = `${d > 0 ? "+" : d < 0 ? "−" : ""}${Math.abs(100 * d).toFixed(0)}`;
+    const test = pair ? ` (McNemar exact p = ${pair.mcnemar_p.toFixed(2)}, ${pair.instances} `
+      + `paired instances: ${pair.mcnemar_p < 0.05 ? "significant at 5 %" : "not significant"})`
+      : "";
+    verdict.dataset.p = pair ? String(pair.mcnemar_p) : "";
+    verdict.textContent = `edited − evolved: ${points} percentage points${test}`;
+  }
   go.addEventListener("click", async () => {
     const n = Number(instances.value);
     verdict.textContent = "";
     go.disabled = true;
     try {
-      const bodies = { original: { instances: n, generation: best.generation },
-                       edited: { instances: n, controller: text.value } };
-      const started = await Promise.all(["original", "edited"].map((k) =>
-        api(`/api/runs/${runId}/validations`, { method: "POST", body: bodies[k] })));
-      const [a, b] = await Promise.all([poll(results.original, started[0]),
-                                        poll(results.edited, started[1])]);
-      if (a.result && b.result) {
-        const d = b.result.success_rate - a.result.success_rate;
-        verdict.textContent = `edited − evolved: ${d >= 0 ? "+" : ""}${(100 * d).toFixed(0)} `
-          + "percentage points";
-      }
+      // the edited text first: refused (it does not parse), nothing is started
+      const edited = await api(`/api/runs/${runId}/validations`, { method: "POST",
+        body: { instances: n, controller: text.value } });
+      const evolved = await api(`/api/runs/${runId}/validations`, { method: "POST",
+        body: { instances: n, generation: best.generation } });
+      const [a, b] = await Promise.all([poll(results.original, evolved),
+                                        poll(results.edited, edited)]);
+      if (a.result && b.result && ctx.alive) await judge(b, a);
     } catch (err) { flash(`validation refused:\n${err.message}`); }
     go.disabled = false;
   });

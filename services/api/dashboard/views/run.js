@@ -5,6 +5,7 @@ import { api, liveWorkers } from "../api.js";
 import { LineChart } from "../chart.js";
 import { controlButtons } from "../controls.js";
 import { el, num, pct, rate, statusBadge } from "../dom.js";
+import { tableDownloads } from "../export.js";
 import { trajectoryPanel } from "./replay-panel.js";
 
 export async function runView(ctx, runId) {
@@ -45,6 +46,7 @@ export async function runView(ctx, runId) {
     ...method.code_views.map((m) => el("button", { "data-mode": m,
       "aria-pressed": String(m === codeMode),
       onclick: () => { codeMode = m; showCode(); } }, m)));
+  const bestTitle = el("h2", { id: "best-title" }, `Best ${method.individual} so far`);
   const validationBox = el("div", { id: "validations" });
   const trajectories = trajectoryPanel(ctx, runId, exp, env);
 
@@ -54,7 +56,7 @@ export async function runView(ctx, runId) {
         el("h2", {}, { fitness: "Fitness", size: "Size", diversity: "Diversity",
                        rate: "Throughput" }[k]), cv))),
     el("section", { class: "card", style: "margin-top:1rem" },
-      el("h2", {}, `Best ${method.individual} so far`), codeInfo,
+      bestTitle, codeInfo,
       method.code_views.length > 1 ? tabs : null, codeBox,
       el("p", {}, el("a", { href: `#/runs/${runId}/editor`, id: "edit-link" },
                      "Edit its parameters and validate →"))),
@@ -99,6 +101,10 @@ export async function runView(ctx, runId) {
       b.setAttribute("aria-pressed", String(b.dataset.mode === codeMode));
     }
     if (!best) return;
+    // the final best once the run is over: the one its own validation validated
+    bestTitle.textContent = run.status === "finished"
+      ? `Best ${method.individual} (final, generation ${best.generation})`
+      : `Best ${method.individual} so far (generation ${best.generation})`;
     codeBox.textContent = codeMode === "simplified" ? best.code_simplified : best.code;
     codeInfo.textContent = `generation ${best.generation}, individual ${best.index}: fitness `
       + `${num(best.fitness)}, size ${best.size}`;
@@ -109,12 +115,18 @@ export async function runView(ctx, runId) {
     if (ctx.alive) showCode();
   }
 
+  // the run's own validation, the requested ones, and after the first of each N the random
+  // walk on the same instances; each with its per-instance rows (CSV / JSON) under <details>
   async function loadValidations() {
     const v = await api(`/api/runs/${runId}/validations`);
     const rows = [
-      ...v.stored.map((s) => ({ what: `final best (generation ${s.generation})`, ...s })),
+      ...v.stored.map((s) => ({ key: `final-${s.generation}`, ...s,
+        what: s.best_generation === null
+          ? `final population's best (after generation ${s.generation})`
+          : `final best (generation ${s.best_generation})`, walk: s.baseline })),
       ...v.requested.filter((j) => j.status !== "running").map((j) => ({
-        what: `${j.source} (requested)`, ...(j.result || {}), failed: j.error })),
+        key: j.validation_id, what: `${j.source} (requested)`, ...(j.result || {}),
+        instances: j.instances, failed: j.error, walk: j.result?.baseline })),
     ];
     if (!rows.length) {
       validationBox.replaceChildren(el("p", { class: "muted" },
@@ -122,13 +134,54 @@ export async function runView(ctx, runId) {
           : "the final best is validated when the run finishes"));
       return;
     }
+    const shownN = new Set();
+    const all = rows.flatMap((r) => {
+      if (!r.walk || shownN.has(r.instances)) return [r];
+      shownN.add(r.instances);
+      return [r, { key: `baseline-${r.instances}`, what: "random walk (baseline)",
+                   isBaseline: true, ...r.walk }];
+    });
+    const found = v.stored.find((s) => s.best_generation !== null);
     validationBox.replaceChildren(el("div", { class: "scroll" }, el("table", {},
-      el("thead", {}, el("tr", {}, ...["validated", "instances", "success rate",
-        "mean time to source (s)", "median time (s)"].map((h) => el("th", {}, h)))),
-      el("tbody", {}, ...rows.map((r) => el("tr", {}, el("td", {}, r.what),
-        el("td", {}, String(r.instances ?? "—")),
-        el("td", { "data-col": "success" }, r.failed ? `failed: ${r.failed}` : pct(r.success_rate)),
-        el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1))))))));
+      el("thead", {}, el("tr", {}, ...["validated", "instances", "successes",
+        "success rate (95 % CI)", "mean time to source (s)", "median time to source (s)",
+        "diversity (m)"].map((h) => el("th", {}, h)))),
+      el("tbody", {}, ...all.map((r) => el("tr", { "data-validation": r.key,
+                                                   class: r.isBaseline ? "baseline" : null },
+        el("td", {}, r.what), el("td", {}, String(r.instances ?? "—")),
+        el("td", { "data-col": "successes" }, r.failed ? "—" : String(r.successes ?? "—")),
+        el("td", { "data-col": "success", "data-success": r.failed ? null : r.success_rate },
+           r.failed ? `failed: ${r.failed}` : successText(r)),
+        el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1)),
+        el("td", {}, num(r.diversity_m, 1))))))),
+    el("p", { class: "muted note" }, "Success rate: the fraction of the N instances "
+      + "(0..N−1, the same for every row) on which a robot reached the source, with its "
+      + "Wilson 95 % confidence interval. Times are those of the successful searches. "
+      + "Diversity (m): how differently the N searches went, the mean Euclidean distance "
+      + "between two searches' paths (each path a vector of positions). Random walk: "
+      + "configs/controllers/random_walk.txt, one random step at a time with no sensing, "
+      + "what chance alone reaches."
+      + (found ? ` The run's own validation is of its final population's best, the `
+        + `${method.individual} above, found in generation ${found.best_generation}.` : "")),
+    ...all.filter((r) => r.episodes?.length).map((r) => perInstance(r)));
+  }
+  function perInstance(r) {
+    const keys = Object.keys(r.episodes[0]);
+    const label = { success: "success", time_s: "search time (s)",
+                    distance_m: "final distance to source (m)",
+                    fitness: `fitness (${exp.fitness})` };
+    const table = () => ({ columns: ["instance", ...keys],
+                           rows: r.episodes.map((e, k) => [k, ...keys.map((x) => e[x])]) });
+    return el("details", { class: "instances", "data-validation": r.key },
+      el("summary", {}, `Per instance: ${r.what}, ${r.episodes.length} instances`),
+      el("div", { class: "table-tools" },
+         tableDownloads(`validation-${runId}-${r.key}`, table)),
+      el("div", { class: "scroll" }, el("table", {},
+        el("thead", {}, el("tr", {}, el("th", {}, "instance"),
+          ...keys.map((x) => el("th", {}, label[x] ?? x)))),
+        el("tbody", {}, ...r.episodes.map((e, k) => el("tr", {}, el("td", {}, String(k)),
+          ...keys.map((x) => el("td", { "data-col": x }, x === "success"
+            ? (e[x] ? "yes" : "no") : num(e[x], x === "fitness" ? 4 : 2)))))))));
   }
 
   if (!ctx.alive) return; // the route changed while this view loaded: it stops here
@@ -163,9 +216,17 @@ export async function runView(ctx, runId) {
   ctx.on("run_status", async (s) => {
     if (s.run_id !== runId) return;
     await refreshRun();
+    showCode();
     if (s.status === "finished") { await loadValidations(); await trajectories.load(); }
   });
   const onWorkers = async () => { workers = await liveWorkers(); renderHead(); };
   ctx.on("worker_joined", onWorkers);
   ctx.on("worker_left", onWorkers);
+}
+
+/** "80 % (95 % CI 49–94 %)": a validation's success rate and its Wilson interval. */
+export function successText(r) {
+  if (r.success_ci_low === undefined || r.success_ci_low === null) return pct(r.success_rate);
+  return `${pct(r.success_rate)} (95 % CI ${(100 * r.success_ci_low).toFixed(0)}–`
+    + `${(100 * r.success_ci_high).toFixed(0)} %)`;
 }
