@@ -17,10 +17,11 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
     def worker(
         connect: Annotated[str, typer.Option("--connect", help="router endpoint, tcp/HOST:PORT")]
         = "tcp/127.0.0.1:7447",
-        processes: Annotated[str, typer.Option(
-            "--processes", help="worker processes: a number (1..1024), or auto: one per "
-                                "core not busy now (cores minus the load average)")]
-        = str(os.cpu_count() or 1),
+        processes: Annotated[int, typer.Option(
+            "--processes", parser=worker_processes, metavar="N|auto",
+            help="worker processes: a number (1..1024), or auto: one per core not busy "
+                 "now (cores minus the load average)", show_default="cores")]
+        = os.cpu_count() or 1,
         prefix: Annotated[str, typer.Option("--prefix", help="key prefix of the deployment")]
         = "plumeforge",
         log_level: Annotated[LogLevel, typer.Option("--log-level", case_sensitive=False,
@@ -32,9 +33,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         """Evaluate jobs for a coordinator; join and leave at any time (SIGTERM exits cleanly)."""
         from workers import run_workers
 
-        n = worker_processes(processes)
-        typer.echo(f"{n} worker process(es) for {connect}", err=True)
-        raise typer.Exit(run_workers(connect, n, prefix, log_level, zenoh_config))
+        typer.echo(f"{processes} worker process(es) for {connect}", err=True)
+        raise typer.Exit(run_workers(connect, processes, prefix, log_level, zenoh_config))
 
 
 def free_cores() -> int:
@@ -45,8 +45,9 @@ def free_cores() -> int:
     return max(1, cores - round(os.getloadavg()[0]))
 
 
-def worker_processes(value: str) -> int:
+def worker_processes(value: str | int) -> int:
     """`--processes`: a number in 1..1024, or auto (:func:`free_cores`)."""
+    value = str(value)
     if value.strip().lower() == "auto":
         return free_cores()
     try:

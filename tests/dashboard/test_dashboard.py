@@ -10,6 +10,8 @@ by bench/dashboard_latency.py.
 
 from __future__ import annotations
 
+import csv
+import io
 import re
 import time
 from collections.abc import Iterator
@@ -296,6 +298,14 @@ def test_workers_view_shows_joins_and_leaves_live(stack: Stack, watched: Watched
         1, timeout=30_000)
     expect(row).to_have_attribute("data-live", "false", timeout=5_000)
     expect(page.locator("[data-stat=live]")).to_have_text(str(len(before)))
+    # the table as shown, downloaded: a row per worker, its trust and left columns
+    with page.expect_download() as got:
+        page.locator(".scroll:has(#workers) + .downloads [data-export=csv]").click()
+    rows = list(csv.DictReader(io.StringIO(Path(got.value.path()).read_text())))
+    shown = {w["worker_id"]: w for w in api.get("/api/workers").json()["workers"]}
+    assert {r["Worker"] for r in rows} == set(shown)
+    assert {r["Trust"] for r in rows} == {"trusted"}
+    assert [r["Left"] == "live" for r in rows if r["Worker"] == worker_id] == [False]
 
 
 def test_every_view_fits_a_narrow_window(stack: Stack, narrow: Watched,

@@ -115,6 +115,10 @@ def test_pollers_without_a_liveliness_token_get_no_job(up: Up, reference: list[f
             time.sleep(0.2)
 
     held_with_work = 0  # samples: the 4 polls held while jobs wait to be taken
+    # the earlier tests' attackers (tokens up, then closed) may still be in their grace
+    wait_for(lambda: not up.workers()["workers"] or not any(
+        w["unreachable"] for w in up.workers()["workers"]), 30, "earlier attackers gone")
+    before = up.workers()["live_processes"]
     with Attacker(up.endpoint, token=False) as ghost:
         ids = [f"ghost-{k}" for k in range(4)]
         threads = [threading.Thread(target=ghost_poll, args=(ghost, w)) for w in ids]
@@ -127,7 +131,7 @@ def test_pollers_without_a_liveliness_token_get_no_job(up: Up, reference: list[f
         seen = up.workers()
     assert got == {w: [b""] for w in ids}, got  # every poll held, then answered empty
     assert held_with_work > 0
-    assert seen["live_processes"] == 1
+    assert seen["live_processes"] == before == 1  # the local worker only: no ghost counts
     assert not [w for w in seen["workers"] if w["worker_id"].startswith("ghost")]
     assert up.wait(run_id)["status"] == "finished"
     assert up.best_fitness(run_id)[:len(reference)] == reference

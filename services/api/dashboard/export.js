@@ -66,3 +66,28 @@ export function tableDownloads(name, get) {
     button("csv", "text/csv;charset=utf-8", toCsv),
     button("json", "application/json", toJson));
 }
+
+/** What a rendered <table> shows, as {columns, rows}: its header cells' text and each body
+ * row's cells' text (a row spanning the whole table, such as "no run yet", is left out).
+ * For the tables whose cells are the data as shown; tables of raw numbers pass their own
+ * `get` to tableDownloads instead. */
+export function tableOf(table) {
+  const columns = [...table.querySelectorAll("thead th")].map((th) => th.textContent.trim());
+  const rows = [...table.querySelectorAll("tbody tr")]
+    .map((tr) => [...tr.children].map((td) => td.textContent.trim()))
+    .filter((cells) => cells.length === columns.length);
+  return { columns, rows };
+}
+
+/** tableDownloads of what `table` shows (tableOf), read when a button is pressed. */
+export function shownTableDownloads(name, table) {
+  return tableDownloads(name, () => tableOf(table));
+}
+
+/** shownTableDownloads after each table of `root` named in `tables` ({id: file name}). */
+export function addShownDownloads(root, tables) {
+  for (const [id, name] of Object.entries(tables)) {
+    const table = root.querySelector(`#${id}`);
+    (table.closest(".scroll") || table).after(shownTableDownloads(name, table));
+  }
+}

@@ -7,6 +7,7 @@
 // every cell, the compared metrics and the statistics' options.
 import { api, flash } from "../api.js";
 import { el, clock, num, pct, statusBadge } from "../dom.js";
+import { addShownDownloads } from "../export.js";
 import { checkAll, field, resolve, schema, showProblems } from "./start-form.js";
 
 const REPORT_EVERY_MS = 10000; // the report is recomputed at most this often while live
@@ -29,6 +30,7 @@ export async function campaignsView(ctx) {
       el("div", { class: "scroll" }, el("table", { id: "campaigns" },
         el("thead", {}, el("tr", {}, ...["Campaign", "Id", "State", "Runs", "Created"].map(
           (h, i) => el("th", { class: i === 3 ? "num" : undefined }, h)))), tbody))));
+  addShownDownloads(view, { campaigns: "campaigns" });
   async function refresh() {
     const campaigns = await api("/api/campaigns");
     if (!ctx.alive) return;
@@ -194,6 +196,7 @@ export async function campaignView(ctx, id) {
           "Success rate", "Median duration (s)"].map((h, i) =>
           el("th", { class: i >= 5 ? "num" : undefined }, h)))), tbody))));
 
+  addShownDownloads(view, { "campaign-tests": `${id}-tests`, trials: `${id}-trials` });
   let shownTrials = -1, lastReport = 0; // the trials the report on screen shows
   async function refresh() {
     const [c, rows] = await Promise.all([api(base), api(`${base}/runs`)]);

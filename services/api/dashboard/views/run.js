@@ -5,7 +5,7 @@ import { api, liveWorkers } from "../api.js";
 import { LineChart } from "../chart.js";
 import { controlButtons } from "../controls.js";
 import { el, num, pct, rate, statusBadge } from "../dom.js";
-import { tableDownloads } from "../export.js";
+import { shownTableDownloads, tableDownloads } from "../export.js";
 import { trajectoryPanel } from "./replay-panel.js";
 
 export async function runView(ctx, runId) {
@@ -142,7 +142,7 @@ export async function runView(ctx, runId) {
                    isBaseline: true, ...r.walk }];
     });
     const found = v.stored.find((s) => s.best_generation !== null);
-    validationBox.replaceChildren(el("div", { class: "scroll" }, el("table", {},
+    const summaryTable = el("table", { id: "validation-summary" },
       el("thead", {}, el("tr", {}, ...["validated", "instances", "successes",
         "success rate (95 % CI)", "mean time to source (s)", "median time to source (s)",
         "diversity (m)"].map((h) => el("th", {}, h)))),
@@ -153,7 +153,9 @@ export async function runView(ctx, runId) {
         el("td", { "data-col": "success", "data-success": r.failed ? null : r.success_rate },
            r.failed ? `failed: ${r.failed}` : successText(r)),
         el("td", {}, num(r.mean_duration_s, 1)), el("td", {}, num(r.median_duration_s, 1)),
-        el("td", {}, num(r.diversity_m, 1))))))),
+        el("td", {}, num(r.diversity_m, 1))))));
+    validationBox.replaceChildren(el("div", { class: "scroll" }, summaryTable),
+      shownTableDownloads(`validations-${runId}`, summaryTable),
     el("p", { class: "muted note" }, "Success rate: the fraction of the N instances "
       + "(0..N−1, the same for every row) on which a robot reached the source, with its "
       + "Wilson 95 % confidence interval. Times are those of the successful searches. "

@@ -2,22 +2,25 @@
 import { api } from "../api.js";
 import { LineChart } from "../chart.js";
 import { el, clock, num } from "../dom.js";
+import { shownTableDownloads } from "../export.js";
 import { ROBOT_COLOURS } from "../replay.js";
 
 export async function workersView(ctx) {
   const view = ctx.view;
   const summary = el("dl", { class: "stats" });
   const tbody = el("tbody");
+  const table = el("table", { id: "workers" },
+    el("thead", {}, el("tr", {}, ...["Worker", "Host", "Processes", "Evaluations",
+      "Mean evaluations/s", "Jobs in flight", "Joined", "Left", "Trust"].map((h, i) =>
+      el("th", { class: i >= 2 && i <= 5 ? "num" : undefined }, h)))), tbody);
   const canvas = el("canvas", { class: "chart", id: "chart-workers" });
   const log = el("ol", { class: "log", id: "worker-log" });
   view.append(el("h1", {}, "Workers"), summary,
     el("section", { class: "card" }, el("h2", {}, "Throughput"), canvas,
        el("p", { class: "muted" }, "evaluations finished per second, from the workers' "
          + "counts sampled every 2 s while this page is open")),
-    el("section", { class: "card" }, el("div", { class: "scroll" }, el("table", { id: "workers" },
-      el("thead", {}, el("tr", {}, ...["Worker", "Host", "Processes", "Evaluations",
-        "Mean evaluations/s", "Jobs in flight", "Joined", "Left", "Trust"].map((h, i) =>
-        el("th", { class: i >= 2 && i <= 5 ? "num" : undefined }, h)))), tbody))),
+    el("section", { class: "card" }, el("div", { class: "scroll" }, table),
+       shownTableDownloads("workers", table)),
     el("section", { class: "card" }, el("h2", {}, "Joins and leaves"), log));
   const t0 = Date.now() / 1000;
   const history = new Map(); // worker id -> [[t, evals/s]]
