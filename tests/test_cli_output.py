@@ -78,3 +78,11 @@ def test_a_controllers_description_is_its_first_sentence() -> None:
     assert alg["description"] == ("Thesis Algorithm 4.1 (chapter 4): best strategy evolved by "
                                   "GPInfotaxis in the stable environment with the corner "
                                   "start region")
+
+
+def test_up_logs_a_database_url_without_its_password() -> None:
+    from plumeforge.cli._service_commands import _shown
+
+    assert _shown("postgresql+psycopg://plume:s3cret@db.lab:5432/pf") == (
+        "postgresql+psycopg://plume:***@db.lab:5432/pf")
+    assert _shown("runs/plumeforge.db") == "runs/plumeforge.db"

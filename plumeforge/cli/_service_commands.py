@@ -103,6 +103,15 @@ def _start_api(coordinator: Any, campaigns: Any, host: str | None, port: int | N
     return server
 
 
+def _shown(db: str) -> str:
+    """A --db value fit for a log: a URL's password masked."""
+    if "://" not in db:
+        return db
+    from sqlalchemy.engine import make_url
+
+    return make_url(db).render_as_string(hide_password=True)
+
+
 def register(app: typer.Typer, bench: typer.Typer) -> None:
     @app.command()
     def up(
@@ -189,7 +198,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         api = None if no_api else _start_api(coordinator, campaigns, host, port, log_level)
         procs = (start_worker_processes(endpoint, workers, prefix, log_level, zenoh_config)
                  if workers else [])
-        typer.echo(f"coordinator on {endpoint}, store {db}, {workers} local worker(s); "
+        typer.echo(f"coordinator on {endpoint}, store {_shown(db)}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
                    f"kernels: about a minute)", err=True)
         done = threading.Event()
