@@ -1,29 +1,25 @@
 """Scale-out over a real link: a worker in another network namespace joins over TCP.
 
-As root, the test makes a network namespace and a veth pair with unique
-names, puts two addresses of a private /30 on the two ends (nothing else on
-the host is touched), starts `plumeforge up --workers 0` listening on the
-host end only, and `plumeforge worker` inside the namespace, whose only way
-out is the veth. The run must finish, and every job must have been
-evaluated by that worker. Namespace and veth are deleted in teardown.
+As root, the `link` fixture (tests/deploy/netns.py) makes a network
+namespace and a veth pair with unique names and puts two addresses of a
+private /30 on the two ends (nothing else on the host is touched); the test
+starts `plumeforge up --workers 0` listening on the host end only, and
+`plumeforge worker` inside the namespace, whose only way out is the veth.
+The run must finish, and every job must have been evaluated by that worker.
+Namespace and veth are deleted in teardown.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import re
-import secrets
-import shutil
 import subprocess
-import sys
-from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 import yaml
 
+from tests.deploy.netns import Link
 from tests.services.procs import PLUMEFORGE, free_port, stop
 
 pytestmark = pytest.mark.slow
@@ -32,71 +28,6 @@ TINY = {"name": "netns", "algorithm": "g1", "environment": "stable", "start": "c
         "robots": 1, "fitness": "F2", "evaluations": 1, "population": 20, "generations": 3,
         "seed": 5, "validation_instances": 3}
 RUN_TIMEOUT_S = 400  # generous: a cold numba cache compiles for about a minute
-
-
-def ip(*args: str, netns: str | None = None, check: bool = True
-       ) -> subprocess.CompletedProcess[str]:
-    cmd = ["ip", *(["-n", netns] if netns else []), *args]
-    return subprocess.run(cmd, check=check, capture_output=True, text=True, timeout=30)
-
-
-def netns_unavailable() -> str | None:
-    """Why the test cannot run here, or None."""
-    if sys.platform != "linux":
-        return "network namespaces are Linux only"
-    if os.geteuid() != 0:
-        return "needs root to create a network namespace and a veth pair"
-    if shutil.which("ip") is None:
-        return "iproute2 (`ip`) is not installed"
-    try:
-        ip("netns", "list")
-    except (subprocess.CalledProcessError, OSError) as err:
-        return f"`ip netns` is unavailable: {err}"
-    return None
-
-
-def unused_subnet() -> str:
-    """A /30 prefix `10.213.X` that no address or route on this host touches yet."""
-    taken = ip("-o", "-4", "addr", "show").stdout + ip("-4", "route", "show", "table",
-                                                        "all").stdout
-    for _ in range(50):
-        prefix = f"10.213.{secrets.randbelow(64) * 4}"
-        if f"{prefix}." not in taken and "10.213.0.0/16" not in taken:
-            return prefix
-    pytest.skip("no free 10.213.X.0/30 on this host")
-
-
-@dataclass(frozen=True)
-class Link:
-    netns: str
-    host_ip: str
-    ns_ip: str
-
-
-@pytest.fixture()
-def link() -> Iterator[Link]:
-    reason = netns_unavailable()
-    if reason:
-        pytest.skip(reason)
-    tag = secrets.token_hex(3)
-    netns, host_end, ns_end = f"pf-test-{tag}", f"pf-{tag}-h", f"pf-{tag}-n"  # ≤ 15 chars
-    prefix = unused_subnet()
-    made = Link(netns, f"{prefix}.1", f"{prefix}.2")
-    try:
-        ip("netns", "add", netns)
-        ip("link", "add", host_end, "type", "veth", "peer", "name", ns_end)
-        ip("link", "set", ns_end, "netns", netns)
-        ip("addr", "add", f"{made.host_ip}/30", "dev", host_end)
-        ip("link", "set", host_end, "up")
-        ip("addr", "add", f"{made.ns_ip}/30", "dev", ns_end, netns=netns)
-        ip("link", "set", ns_end, "up", netns=netns)
-        ip("link", "set", "lo", "up", netns=netns)
-        yield made
-    finally:
-        ip("netns", "delete", netns, check=False)  # takes its veth end, and so the pair
-        ip("link", "delete", host_end, check=False)  # if it never reached the namespace
-    assert netns not in ip("netns", "list").stdout
-    assert host_end not in ip("-o", "link", "show").stdout
 
 
 def test_worker_in_another_netns_evaluates_the_run(link: Link, tmp_path: Path) -> None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from common.wire import client_config, router_config
+from common.wire import client_config, router_config, session_config
 
 ZENOH_DIR = Path(__file__).resolve().parents[2] / "deploy" / "zenoh"
 CONFIGS = sorted(ZENOH_DIR.glob("*.json5"))
@@ -59,14 +59,30 @@ def refused(client_cfg: zenoh.Config) -> bool:
 
 def test_every_config_is_shipped() -> None:
     assert {p.name for p in CONFIGS} == {"router-usrpwd.json5", "client-usrpwd.json5",
-                                         "router-tls.json5", "client-tls.json5"}
+                                         "router-tls.json5", "client-tls.json5",
+                                         "router-usrpwd-tls.json5", "client-usrpwd-tls.json5",
+                                         "up-usrpwd-tls.json5"}
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
 def test_config_is_accepted_and_has_its_mode(path: Path) -> None:
     cfg = zenoh.Config.from_json5(path.read_text())
-    assert json.loads(cfg.get_json("mode")) == path.name.split("-")[0]  # router-* / client-*
+    mode = {"up": "router"}.get(path.name.split("-")[0], path.name.split("-")[0])
+    assert json.loads(cfg.get_json("mode")) == mode  # router-* / client-*; up-*: a router
     assert json.loads(cfg.get_json("scouting/multicast/enabled")) is False
+
+
+def test_the_up_file_serves_both_sides_and_names_no_endpoint() -> None:
+    """up-usrpwd-tls.json5 goes to the embedded router and to every local worker (a
+    client): both sides' settings, and no endpoint, which the local workers would get."""
+    cfg = config("up-usrpwd-tls.json5")
+    for key in ("transport/link/tls/listen_certificate", "transport/link/tls/listen_private_key",
+                "transport/link/tls/root_ca_certificate", "transport/auth/usrpwd/dictionary_file",
+                "transport/auth/usrpwd/user", "transport/auth/usrpwd/password"):
+        assert json.loads(cfg.get_json(key)), key
+    code = [line.split("//")[0] for line in (ZENOH_DIR / "up-usrpwd-tls.json5").read_text()
+            .splitlines()]
+    assert not any("endpoints" in line for line in code)
 
 
 def test_a_misspelled_key_is_rejected() -> None:
@@ -77,8 +93,10 @@ def test_a_misspelled_key_is_rejected() -> None:
         zenoh.Config.from_json5(text.replace("dictionary_file", "dictionary_fil"))
 
 
-def test_client_snippet_matches_the_example_credentials() -> None:
-    cfg = config("client-usrpwd.json5")
+@pytest.mark.parametrize("name", ["client-usrpwd.json5", "client-usrpwd-tls.json5",
+                                  "up-usrpwd-tls.json5"])
+def test_client_snippet_matches_the_example_credentials(name: str) -> None:
+    cfg = config(name)
     user = json.loads(cfg.get_json("transport/auth/usrpwd/user"))
     password = json.loads(cfg.get_json("transport/auth/usrpwd/password"))
     lines = (ZENOH_DIR / "credentials.example.txt").read_text().split()
@@ -117,6 +135,14 @@ def test_usrpwd_router_admits_only_known_credentials(
     assert refused(usrpwd_client(endpoint, None, None))
     # and the right one is still admitted after the refusals
     assert round_trip(router, usrpwd_client(endpoint, "worker", password)) == ["pong"]
+
+
+def test_credentials_sent_to_a_router_without_usrpwd_are_refused() -> None:
+    """docs/deploy.md: the client and router files must agree both ways."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    with zenoh.open(zenoh.Config.from_json5(router_config(endpoint))) as router:
+        assert round_trip(router, zenoh.Config.from_json5(client_config(endpoint))) == ["pong"]
+        assert refused(usrpwd_client(endpoint, "worker", "any"))
 
 
 def make_certs(out: Path, *names: str) -> Path:
@@ -202,3 +228,45 @@ def test_tls_and_usrpwd_combine(certs: tuple[Path, Path], tmp_path: Path) -> Non
     with zenoh.open(cfg) as router:
         assert round_trip(router, client("right")) == ["pong"]
         assert refused(client("wrong"))
+
+
+def client_certificate(ca: Path, out: Path) -> tuple[Path, Path]:
+    """A client certificate (clientAuth) signed by the CA of make-certs.sh in `ca`."""
+    out.mkdir()
+    key, csr, cert, ext = (out / n for n in ("worker-key.pem", "worker.csr", "worker.pem",
+                                             "worker.ext"))
+    ext.write_text("basicConstraints=critical,CA:FALSE\nextendedKeyUsage=clientAuth\n")
+    for cmd in (["req", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=worker",
+                 "-keyout", str(key), "-out", str(csr)],
+                ["x509", "-req", "-in", str(csr), "-CA", str(ca / "ca.pem"), "-CAkey",
+                 str(ca / "ca-key.pem"), "-CAcreateserial", "-CAserial", str(out / "ca.srl"),
+                 "-days", "2", "-extfile", str(ext), "-out", str(cert)]):
+        subprocess.run(["openssl", *cmd], check=True, capture_output=True, timeout=60)
+    return cert, key
+
+
+def test_mtls_through_a_zenoh_config_file(certs: tuple[Path, Path], tmp_path: Path) -> None:
+    """`--zenoh-config` carries mutual TLS too: a client file with a certificate of the
+    router's CA, through the project's own session_config (as `worker` builds it)."""
+    ours, other = certs
+    port = free_port()
+    router = config("router-tls.json5", listen__endpoints=[f"tls/127.0.0.1:{port}"],
+                    transport__link__tls__listen_certificate=str(ours / "router.pem"),
+                    transport__link__tls__listen_private_key=str(ours / "router-key.pem"),
+                    transport__link__tls__root_ca_certificate=str(ours / "ca.pem"),
+                    transport__link__tls__enable_mtls=True)
+
+    def client(cert: Path | None, key: Path | None) -> zenoh.Config:
+        tls: dict[str, object] = {"root_ca_certificate": str(ours / "ca.pem"),
+                                  "enable_mtls": True}
+        if cert and key:
+            tls |= {"connect_certificate": str(cert), "connect_private_key": str(key)}
+        path = tmp_path / f"client-{secrets.token_hex(3)}.json5"
+        path.write_text(json.dumps({"transport": {"link": {"tls": tls}}}))
+        return session_config(client_config(f"tls/localhost:{port}"), str(path))
+
+    with zenoh.open(router) as session:
+        assert round_trip(session, client(*client_certificate(ours, tmp_path / "ok"))) == \
+            ["pong"]
+        assert refused(client(*client_certificate(other, tmp_path / "other")))  # another CA
+        assert refused(client(None, None))  # no client certificate
