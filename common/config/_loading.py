@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -93,14 +95,23 @@ def read_yaml_config(name_or_path: str | Path, kind: str) -> tuple[Path, dict[st
             raise ConfigError(f"unknown {label} {str(name_or_path)!r}; bundled: {bundled}")
     if not path.is_file():
         raise ConfigError(f"{label} file {str(path)!r} does not exist")
+    data = copy.deepcopy(_parsed(path.resolve(), path.stat().st_mtime_ns, str(path)))
+    data.setdefault("name", path.stem)
+    return path, data
+
+
+@lru_cache(maxsize=256)
+def _parsed(path: Path, mtime_ns: int, shown: str) -> dict[str, Any]:
+    """A YAML file's top-level mapping, parsed once per version of the file (its
+    modification time is in the key): a run's start, each API check and each verification
+    read the same environment, and a parse costs tens of ms."""
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+        raise ConfigError(f"{shown}: not valid YAML: {err}") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level")
-    data.setdefault("name", path.stem)
-    return path, data
+        raise ConfigError(f"{shown}: expected a mapping at the top level")
+    return data
 
 
 def load_environment(name_or_path: str | Path) -> EnvironmentConfig:

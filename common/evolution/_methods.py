@@ -500,7 +500,7 @@ def method_of(exp: ExperimentConfig) -> Method:
     return method_class(exp)(exp)
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=256)  # more than the runs a service evolves at once (a worker, the verifier)
 def _method_of_json(exp_json: str) -> Method:
     return method_of(ExperimentConfig.model_validate_json(exp_json))
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import typer
 
 from plumeforge.cli import (
+    _bench_api,
     _campaign_commands,
     _client,
     _controller_commands,
@@ -26,7 +27,7 @@ __all__ = ["build_app", "main"]
 
 _MODULES = (_sim_commands, _controller_commands, _gp_commands, _infotaxis_commands,
             _service_commands, _client, _worker_commands, _campaign_commands,
-            _listing_commands)
+            _listing_commands, _bench_api)
 
 
 def build_app() -> typer.Typer:

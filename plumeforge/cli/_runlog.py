@@ -22,6 +22,7 @@ class RunLog:
         self._store, self._echo, self._clock = store, echo, clock
         self._every_generations, self._every_s = every_generations, every_s
         self._last: dict[str, tuple[int, float]] = {}  # run -> (generation, time) last shown
+        self._runs: dict[str, tuple[str, Any]] = {}  # run -> (name, total generations)
 
     def event(self, kind: str, data: dict[str, Any]) -> None:
         if kind == "generation":
@@ -33,15 +34,22 @@ class RunLog:
 
     def _generation(self, data: dict[str, Any]) -> None:
         run_id, generation, now = data["run_id"], data["generation"], self._clock()
-        run = self._store.get_run(run_id)
-        total = run.experiment.get("generations")
+        name, total = self._run(run_id)
         last = self._last.get(run_id)
         due = (last is None or generation - last[0] >= self._every_generations
                or now - last[1] >= self._every_s or generation + 1 == total)
         if due:
             self._last[run_id] = (generation, now)
-            self._echo(f"run {run.name}: generation {generation + 1}/{total}, "
+            self._echo(f"run {name}: generation {generation + 1}/{total}, "
                        f"{generation_info(data)}")
+
+    def _run(self, run_id: str) -> tuple[str, Any]:
+        """A run's name and generations, read once (not once per generation: the log runs in
+        the coordinator's process, beside the runs and the API)."""
+        if run_id not in self._runs:
+            run = self._store.get_run(run_id)
+            self._runs[run_id] = (run.name, run.experiment.get("generations"))
+        return self._runs[run_id]
 
     def _status(self, run_id: str, status: str) -> None:
         run = self._store.get_run(run_id)
@@ -52,6 +60,7 @@ class RunLog:
                        f"{run.experiment.get('generations')} generations{resumed}")
             return
         self._last.pop(run_id, None)
+        self._runs.pop(run_id, None)
         if status != "finished":
             self._echo(f"run {run.name} {status}" + (f": {run.message}" if run.message else ""))
             return

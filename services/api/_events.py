@@ -36,7 +36,7 @@ __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
 STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left",
                   "worker_quarantined", "campaign_trial", "campaign_status")
-Event = tuple[int, str, dict[str, Any]]
+Event = tuple[str | None, str]  # the run it is of (None: any), its SSE text
 
 
 def format_sse(event_id: int, kind: str, data: dict[str, Any]) -> str:
@@ -75,16 +75,21 @@ class EventHub:
                 kind, data = self._source.get(timeout=0.25)
             except queue.Empty:
                 continue
-            if kind in STREAMED_KINDS:
-                self._broadcast((next(self._ids), kind,
-                                 clean({**data, "emitted_at": time.time()})))
+            if kind in STREAMED_KINDS:  # formatted once, whatever the number of clients
+                body = clean({**data, "emitted_at": time.time()})
+                self._broadcast((body.get("run_id"), format_sse(next(self._ids), kind, body)))
 
     def _broadcast(self, event: Event | None) -> None:
+        """Hand `event` to every client: one wake-up per event loop (uvicorn has one),
+        not one per client."""
         with self._lock:
             clients = list(self._clients)
+        by_loop: dict[asyncio.AbstractEventLoop, list[asyncio.Queue[Event | None]]] = {}
         for loop, q in clients:
-            with contextlib.suppress(RuntimeError):  # that client's loop has closed
-                loop.call_soon_threadsafe(_offer, q, event)
+            by_loop.setdefault(loop, []).append(q)
+        for loop, queues in by_loop.items():
+            with contextlib.suppress(RuntimeError):  # that loop has closed
+                loop.call_soon_threadsafe(_offer_all, queues, event)
 
     async def stream(self, run_id: str | None = None,
                      keepalive_s: float = 15.0) -> AsyncIterator[str]:
@@ -102,12 +107,17 @@ class EventHub:
                     continue
                 if event is None:
                     return
-                event_id, kind, data = event
-                if run_id is None or data.get("run_id") in (None, run_id):
-                    yield format_sse(event_id, kind, data)
+                of_run, text = event
+                if run_id is None or of_run in (None, run_id):
+                    yield text
         finally:
             with self._lock:
                 self._clients.discard(client)
+
+
+def _offer_all(queues: list[asyncio.Queue[Event | None]], event: Event | None) -> None:
+    for q in queues:
+        _offer(q, event)
 
 
 def _offer(q: asyncio.Queue[Event | None], event: Event | None) -> None:
