@@ -8,7 +8,7 @@ Spinning processes alone did not make a lease run out here (the same test with
 every 6 s (SIGSTOP, SIGCONT), longer than its 2 s link lease, again and again. Without the
 grace that worker leaves and rejoins every cycle (`--worker-grace 0` fails this test).
 
-PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 120 s by default, so the suite keeps
+PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 60 s by default, so the suite keeps
 its time budget; ``PLUMEFORGE_LOAD_SECONDS=600 .venv/bin/pytest
 tests/services/test_service_load.py`` is the long run (docs/service.md gives its result)."""
 
@@ -28,15 +28,16 @@ from tests.services.procs import Up, children, is_worker, wait_for
 
 pytestmark = pytest.mark.slow
 
-SECONDS = float(os.environ.get("PLUMEFORGE_LOAD_SECONDS", "120"))
+SECONDS = float(os.environ.get("PLUMEFORGE_LOAD_SECONDS", "60"))
 LONG = {"name": "loaded", "algorithm": "g1", "environment": "stable", "start": "corner",
         "fitness": "F2", "evaluations": 3, "population": 100, "generations": 100_000,
         "seed": 13, "validation_instances": 3}
 
 
 def hogs(n: int) -> list[subprocess.Popen[bytes]]:
-    """`n` processes spinning on a core each, at the same priority as everything else."""
-    return [subprocess.Popen([sys.executable, "-c", "while True: pass"],
+    """`n` processes spinning on a core each (at nice 5: the cores stay busy, and the rest
+    of the test suite, sharing them, still gets most of them)."""
+    return [subprocess.Popen([sys.executable, "-c", "import os; os.nice(5)\nwhile True: pass"],
                              start_new_session=True) for _ in range(n)]
 
 
@@ -60,7 +61,7 @@ def test_live_local_workers_are_never_taken_for_gone_under_load(tmp_path: Path) 
         ids = {w["worker_id"] for w in up.workers()["workers"]}
         run_id = up.submit(LONG)
         wait_for(lambda: up.run(run_id)["generations_done"] >= 1, 300, "a first generation")
-        load = hogs(2 * (os.cpu_count() or 1))
+        load = hogs(os.cpu_count() or 1)
         starved = next(p for p in children(up.proc.pid) if is_worker(p))
         stop, cycles = threading.Event(), [0]
         starver = threading.Thread(target=lambda: cycles.__setitem__(0, starve(starved, stop)))
