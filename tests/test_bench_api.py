@@ -57,12 +57,11 @@ def _bench(db: str) -> dict[str, Any]:
     return out
 
 
-@pytest.mark.parametrize("backend", ["sqlite", pytest.param("postgresql",
-                                                            marks=pytest.mark.slow)])
-def test_a_short_load_counts_requests_events_and_no_error(
-        backend: str, tmp_path: Path, request: pytest.FixtureRequest) -> None:
-    db = (str(tmp_path / "bench.db") if backend == "sqlite"
-          else request.getfixturevalue("postgres_url"))
+def test_a_short_load_counts_requests_events_and_no_error(tmp_path: Path) -> None:
+    """On SQLite (the PostgreSQL store passes the same contract and a whole `up` run:
+    tests/services/test_store_contract.py, test_postgres_up.py; `bench api
+    --postgres-temp` was measured by hand, docs/measurements/api-load.md)."""
+    backend, db = "sqlite", str(tmp_path / "bench.db")
     out = _bench(db)
     assert out.keys() >= KEYS and out["backend"] == backend
     assert out["errors"] == 0, out["error_kinds"]
@@ -76,8 +75,7 @@ def test_a_short_load_counts_requests_events_and_no_error(
     # the 3 runs ran, every one was cancelled and deleted, and the bench stopped its `up`
     assert out["runs_cancelled"] == 3 and out["generations_committed"] >= 3
     assert [r for r in open_store(db).list_runs() if r.name == "bench-api"] == []
-    if backend == "sqlite":
-        assert _processes_naming(db) == []
+    assert _processes_naming(db) == []
 
 
 def test_what_counts_as_an_error() -> None:

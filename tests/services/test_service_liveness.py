@@ -128,7 +128,9 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
         wait_for(lambda: stack.workers()["live_processes"] == 1, 300, "the worker")
         (drained,) = [w["worker_id"] for w in stack.workers()["workers"]]
         run_id = stack.submit(EXP)
-        wait_for(lambda: stack.workers()["jobs_in_flight"] >= 1, 300, "a job in flight")
+        # at work: evaluations counted (saved every 2 s) and a job in hand
+        wait_for(lambda: stack.workers()["workers"][0]["evaluations"] > 0
+                 and stack.workers()["jobs_in_flight"] >= 1, 300, "the worker at work")
         os.killpg(first.pid, signal.SIGTERM)
         assert first.wait(60) == 0
         wait_for(lambda: not {w["worker_id"]: w["live"] for w in stack.workers()["workers"]}[
