@@ -40,6 +40,14 @@ def _at(page: Page, sel: str, x: float, frac: float = 0.5) -> tuple[float, float
     return box["x"] + left + (x - lo) / (hi - lo) * pw, box["y"] + top + frac * ph
 
 
+def _drag(page: Page, selector: str, x0: float, x1: float, steps: int) -> None:
+    """Drag across the chart `selector` from data x `x0` to `x1` (a zoom)."""
+    page.mouse.move(*_at(page, selector, x0))
+    page.mouse.down()
+    page.mouse.move(*_at(page, selector, x1), steps=steps)
+    page.mouse.up()
+
+
 def _download(page: Page, button: Any) -> tuple[str, bytes]:
     with page.expect_download() as d:
         button.click()
@@ -89,10 +97,7 @@ def test_run_charts_hover_zoom_log_and_downloads(stack: Stack, watched: Watched,
     # drag across generations 0.6 .. 2.4: x zooms to that, y fits generations 1 and 2
     reset = tools.locator("[data-chart=reset]")
     expect(reset).to_be_hidden()
-    page.mouse.move(*_at(page, FITNESS, 0.6))
-    page.mouse.down()
-    page.mouse.move(*_at(page, FITNESS, 2.4), steps=5)
-    page.mouse.up()
+    _drag(page, FITNESS, 0.6, 2.4, steps=5)
     lo, hi = _floats(page, FITNESS, "data-xrange")
     assert lo == pytest.approx(0.6, abs=0.05) and hi == pytest.approx(2.4, abs=0.05)
     shown_values = [g[k] for g in gens[1:3] for k in SERIES.values()]
@@ -175,10 +180,7 @@ def test_chart_log_gaps_zoom_over_new_data_and_table_csv(stack: Stack,
     tools = page.locator(f".chart-box:has({sel}) .chart-tools")
     log = tools.locator("[data-chart=log]")
     expect(log).to_be_disabled()  # the 0 at x = 0 has no logarithm
-    page.mouse.move(*_at(page, sel, 0.5))
-    page.mouse.down()
-    page.mouse.move(*_at(page, sel, 2), steps=4)
-    page.mouse.up()
+    _drag(page, sel, 0.5, 2, steps=4)
     lo, hi = _floats(page, sel, "data-xrange")
     assert lo == pytest.approx(0.5, abs=0.02) and hi == pytest.approx(2, abs=0.02)
     expect(log).to_be_enabled()  # 10, 100 and 2 are shown: all above 0

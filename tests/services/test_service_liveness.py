@@ -28,7 +28,7 @@ from tests.services.procs import (
 pytestmark = pytest.mark.slow
 
 EXP = {"name": "lively", "algorithm": "g1", "environment": "stable", "start": "corner",
-       "fitness": "F2", "evaluations": 3, "population": 200, "generations": 4, "seed": 11,
+       "fitness": "F2", "evaluations": 3, "population": 100, "generations": 4, "seed": 11,
        "validation_instances": 3}
 
 

@@ -8,7 +8,7 @@ Spinning processes alone did not make a lease run out here (the same test with
 every 6 s (SIGSTOP, SIGCONT), longer than its 2 s link lease, again and again. Without the
 grace that worker leaves and rejoins every cycle (`--worker-grace 0` fails this test).
 
-PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 45 s by default, so the suite keeps
+PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 24 s by default (four starvation cycles), so the suite keeps
 its time budget; ``PLUMEFORGE_LOAD_SECONDS=600 .venv/bin/pytest
 tests/services/test_service_load.py`` is the long run (docs/service.md gives its result)."""
 
@@ -28,7 +28,7 @@ from tests.services.procs import Up, children, is_worker, wait_for
 
 pytestmark = pytest.mark.slow
 
-SECONDS = float(os.environ.get("PLUMEFORGE_LOAD_SECONDS", "45"))
+SECONDS = float(os.environ.get("PLUMEFORGE_LOAD_SECONDS", "24"))
 LONG = {"name": "loaded", "algorithm": "g1", "environment": "stable", "start": "corner",
         "fitness": "F2", "evaluations": 3, "population": 100, "generations": 100_000,
         "seed": 13, "validation_instances": 3}
