@@ -8,8 +8,8 @@ Spinning processes alone did not make a lease run out here (the same test with
 every 6 s (SIGSTOP, SIGCONT), longer than its 2 s link lease, again and again. Without the
 grace that worker leaves and rejoins every cycle (`--worker-grace 0` fails this test).
 
-PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 24 s by default (four starvation cycles), so the suite keeps
-its time budget; ``PLUMEFORGE_LOAD_SECONDS=600 .venv/bin/pytest
+PLUMEFORGE_LOAD_SECONDS sets how long the load lasts: 24 s (four starvation cycles) by
+default, so the suite keeps its time budget; ``PLUMEFORGE_LOAD_SECONDS=360 .venv/bin/pytest
 tests/services/test_service_load.py`` is the long run (docs/service.md gives its result)."""
 
 from __future__ import annotations
