@@ -28,11 +28,9 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import glob
 import json
 import os
 import random
-import shutil
 import signal
 import socket
 import subprocess
@@ -77,38 +75,16 @@ def backend_of(db: str) -> str:
 
 @contextlib.contextmanager
 def temp_postgres() -> Iterator[str]:
-    """A throwaway PostgreSQL server (Debian's initdb/pg_ctl, a data folder in /tmp, a free
-    loopback port, no fsync; as the `postgres` user under root); yields its URL."""
-    found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"),
-                   key=lambda p: int(Path(p).parts[-3]))
-    initdb = found[-1] if found else shutil.which("initdb")
-    if not initdb:
-        raise BenchError("--postgres-temp needs PostgreSQL's server (apt-get install "
-                         "postgresql); or give --db postgresql+psycopg://…")
-    bindir = Path(initdb).parent
-    root, port = Path(tempfile.mkdtemp(prefix="plumeforge-bench-pg-")), _port()
-    user = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
-    if user:
-        shutil.chown(root, "postgres", "postgres")
-
-    def run(*args: str) -> None:
-        done = subprocess.run([*user, str(bindir / args[0]), *args[1:]], capture_output=True,
-                              text=True, timeout=120)
-        if done.returncode:
-            raise BenchError(f"{args[0]} failed:\n{done.stdout}\n{done.stderr}")
+    """plumeforge.postgres.temp_postgres, its failures as BenchError."""
+    from plumeforge.postgres import PostgresError
+    from plumeforge.postgres import temp_postgres as server
 
     try:
-        run("initdb", "-D", str(root / "data"), "-A", "trust", "-U", "postgres", "-E", "UTF8",
-            "--no-sync", "--no-instructions")
-        run("pg_ctl", "-D", str(root / "data"), "-l", str(root / "server.log"), "-o",
-            f"-p {port} -c listen_addresses=127.0.0.1 -k {root} -c fsync=off "
-            "-c synchronous_commit=off -c full_page_writes=off", "-w", "-t", "60", "start")
-        try:
-            yield f"postgresql+psycopg://postgres@127.0.0.1:{port}/postgres"
-        finally:
-            run("pg_ctl", "-D", str(root / "data"), "-m", "immediate", "-w", "stop")
-    finally:
-        shutil.rmtree(root, ignore_errors=True)
+        with server() as url:
+            yield url
+    except PostgresError as err:
+        raise BenchError(f"--postgres-temp: {err}; or give --db postgresql+psycopg://…"
+                         ) from None
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:
