@@ -127,7 +127,7 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
     try:
         wait_for(lambda: stack.workers()["live_processes"] == 1, 300, "the worker")
         (drained,) = [w["worker_id"] for w in stack.workers()["workers"]]
-        run_id = stack.submit(EXP)
+        run_id = stack.submit({**EXP, "generations": 12})  # still going when it is stopped
         # at work: evaluations counted (saved every 2 s) and a job in hand
         wait_for(lambda: stack.workers()["workers"][0]["evaluations"] > 0
                  and stack.workers()["jobs_in_flight"] >= 1, 300, "the worker at work")
@@ -138,7 +138,7 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
         second = spawn("worker", "--connect", stack.endpoint, "--processes", "1",
                        log=tmp_path / "second")
         assert stack.wait(run_id)["status"] == "finished"
-        assert stack.best_fitness(run_id) == reference
+        assert stack.best_fitness(run_id)[:len(reference)] == reference
         counted = {w["worker_id"]: w["evaluations"] for w in stack.workers()["workers"]}
     finally:
         for p in (first, second):
