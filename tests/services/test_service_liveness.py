@@ -86,7 +86,8 @@ def test_a_worker_stopped_for_5_s_carries_on_within_its_grace(tmp_path: Path,
     worker = spawn("worker", "--connect", stack.endpoint, "--processes", "1",
                    log=tmp_path / "worker")
     try:
-        wait_for(lambda: stack.workers()["live_processes"] == 1, 300, "the worker")
+        wait_for(lambda: stack.workers()["live_processes"] == 1
+                 and len(stack.workers()["workers"]) == 1, 300, "the worker and its row")
         (before,) = stack.workers()["workers"]
         run_id = stack.submit(EXP)
         wait_for(lambda: stack.workers()["jobs_in_flight"] >= 1, 300, "a job in flight")
@@ -125,7 +126,8 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
                   "--log-level", "INFO", log=tmp_path / "first")
     second = None
     try:
-        wait_for(lambda: stack.workers()["live_processes"] == 1, 300, "the worker")
+        wait_for(lambda: stack.workers()["live_processes"] == 1
+                 and len(stack.workers()["workers"]) == 1, 300, "the worker and its row")
         (drained,) = [w["worker_id"] for w in stack.workers()["workers"]]
         run_id = stack.submit({**EXP, "generations": 12})  # still going when it is stopped
         # at work: evaluations counted (saved every 2 s) and a job in hand
