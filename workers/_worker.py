@@ -253,6 +253,22 @@ class Worker:
         log.info("worker %s stopped after %d evaluations", self.worker_id, self.evaluations)
 
 
+def batch_scheduling() -> bool:
+    """Run this process's threads from now on as batch work (Linux SCHED_BATCH): the same
+    share of the CPU, but a thread of another program that wakes up (the API's process of
+    `up`, a desktop on a spare machine) is not kept waiting behind an evaluation. Call it
+    before starting threads: they take the policy of the thread that starts them. False
+    where the system has no such policy."""
+    policy = getattr(os, "SCHED_BATCH", None)
+    if policy is None:
+        return False
+    try:
+        os.sched_setscheduler(0, policy, os.sched_param(0))
+    except OSError:
+        return False
+    return True
+
+
 def die_with_parent(poll_s: float = 0.5) -> None:
     """SIGTERM this process once the process that spawned it is gone (kill -9 of `up`).
 
@@ -291,6 +307,7 @@ def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
                 zenoh_config: str | None = None, worker: type[Worker] = Worker) -> None:
     """Entry point of one worker process (spawned by `plumeforge worker` or `up`)."""
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    batch_scheduling()
     die_with_parent()
     if warm:
         warm_up()

@@ -108,6 +108,25 @@ def cpu_s(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def api_pid(pid: int) -> int | None:
+    """The API's process of `up` `pid`: its child with the same command line (a forked
+    copy; the workers are spawned, with a command line of their own), or None."""
+    try:
+        own = Path(f"/proc/{pid}/cmdline").read_bytes()
+        children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        return None
+    for child in map(int, children):
+        with contextlib.suppress(OSError):
+            if Path(f"/proc/{child}/cmdline").read_bytes() == own:
+                return child
+    return None
+
+
+def _cpus(pids: list[int | None]) -> list[float | None]:
+    return [None if p is None else cpu_s(p) for p in pids]
+
+
 @contextlib.contextmanager
 def service(db: str, workers: int, folder: Path, start_timeout_s: float = 300.0
             ) -> Iterator[tuple[str, int]]:
@@ -229,46 +248,98 @@ async def _load(url: str, pid: int, seconds: float, runs: int, population: int, 
                 pollers: int, poll_interval: float, seed: int) -> dict[str, Any]:
     """Every simulated client has its own connection (its own httpx client), as a browser
     would; the runs are submitted, and cleaned up, through one more."""
+    import multiprocessing
+
+    import httpx
+
+    stats = _Stats()
+    # The event-stream clients run in a process of their own: 50 browsers do not share
+    # one event loop with the pollers, and parsing ~3,000 events a second in the pollers'
+    # loop would add its delay to every timed request.
+    ctx = multiprocessing.get_context("spawn")
+    conn, child = ctx.Pipe()
+    followers = ctx.Process(target=_sse_main, args=(url, sse, child), name="bench-sse")
+    followers.start()
+    child.close()
+    try:
+        if not conn.poll(TIMEOUT_S + 30):
+            raise BenchError("the event-stream clients did not start")
+        _, connected = conn.recv()
+        if connected < sse:
+            stats.fail(f"SSE: {sse - connected} stream(s) not connected")
+        async with contextlib.AsyncExitStack() as clients:
+            def client(connections: int = 1) -> Any:
+                return clients.enter_async_context(httpx.AsyncClient(
+                    base_url=url, timeout=httpx.Timeout(TIMEOUT_S),
+                    limits=httpx.Limits(max_connections=connections)))
+
+            submitter = await client(runs)
+            polling = [await client() for _ in range(pollers)]
+            pids = [pid, api_pid(pid), followers.pid]
+            cpu0, cpus0, load0 = time.process_time(), _cpus(pids), os.getloadavg()[0]
+            t0 = time.monotonic()
+            deadline = t0 + seconds
+            answers = await asyncio.gather(*(
+                _timed(submitter, stats, "POST /api/runs", "POST", "/api/runs",
+                       json={**RUN, "population": population, "seed": k})
+                for k in range(runs)))
+            run_ids = [r.json()["run_id"] for r in answers if r is not None]
+            rng = random.Random(seed)
+            await asyncio.gather(*(_poll(c, stats, run_ids, deadline, poll_interval,
+                                         random.Random(rng.random())) for c in polling))
+            await asyncio.sleep(max(0.0, deadline - time.monotonic()))
+            elapsed = time.monotonic() - t0
+            cpu, cpus1, load1 = time.process_time() - cpu0, _cpus(pids), os.getloadavg()[0]
+            conn.send("close")
+            if not conn.poll(TIMEOUT_S):
+                raise BenchError("the event-stream clients did not report")
+            _, streamed = conn.recv()
+            stats.events, stats.missed = streamed["events"], streamed["missed"]
+            stats.lag_ms = streamed["lag_ms"]
+            stats.errors.update(streamed["errors"])
+            ends = await _clean_up(submitter, run_ids)
+    finally:
+        followers.join(10)
+        if followers.is_alive():
+            followers.kill()
+        conn.close()
+    used = [None if a is None or b is None else round(b - a, 1)
+            for a, b in zip(cpus0, cpus1, strict=True)]
+    cpu += used[2] or 0.0
+    figures = _figures(stats, elapsed, run_ids, ends, cpu, (load0, load1))
+    figures["service_cpu_s"], figures["api_cpu_s"] = used[0], used[1]
+    return figures
+
+
+def _sse_main(url: str, sse: int, conn: Any) -> None:
+    """The event-stream clients' process: report how many connected, follow until told to
+    close, then report what they got."""
+    asyncio.run(_sse(url, sse, conn))
+
+
+async def _sse(url: str, sse: int, conn: Any) -> None:
     import httpx
 
     stats, connected, closing = _Stats(), [0], asyncio.Event()
     async with contextlib.AsyncExitStack() as clients:
-        def client(connections: int = 1) -> Any:
-            return clients.enter_async_context(httpx.AsyncClient(
-                base_url=url, timeout=httpx.Timeout(TIMEOUT_S),
-                limits=httpx.Limits(max_connections=connections)))
-
-        submitter = await client(runs)
-        streams = [asyncio.create_task(_follow(await client(), stats, connected, closing))
-                   for _ in range(sse)]
+        streams = [asyncio.create_task(_follow(
+            await clients.enter_async_context(httpx.AsyncClient(
+                base_url=url, timeout=httpx.Timeout(TIMEOUT_S))), stats, connected, closing))
+            for _ in range(sse)]
         end = time.monotonic() + TIMEOUT_S
         while connected[0] < sse and time.monotonic() < end and not all(
                 s.done() for s in streams):
             await asyncio.sleep(0.05)
-        if connected[0] < sse:
-            stats.fail(f"SSE: {sse - connected[0]} stream(s) not connected")
-        polling = [await client() for _ in range(pollers)]
-        cpu0, up0, load0 = time.process_time(), cpu_s(pid), os.getloadavg()[0]
-        t0 = time.monotonic()
-        deadline = t0 + seconds
-        answers = await asyncio.gather(*(
-            _timed(submitter, stats, "POST /api/runs", "POST", "/api/runs",
-                   json={**RUN, "population": population, "seed": k}) for k in range(runs)))
-        run_ids = [r.json()["run_id"] for r in answers if r is not None]
-        rng = random.Random(seed)
-        await asyncio.gather(*(_poll(c, stats, run_ids, deadline, poll_interval,
-                                     random.Random(rng.random())) for c in polling))
-        await asyncio.sleep(max(0.0, deadline - time.monotonic()))
-        elapsed = time.monotonic() - t0
-        cpu, up1, load1 = time.process_time() - cpu0, cpu_s(pid), os.getloadavg()[0]
+        conn.send(("connected", connected[0]))
+        while not conn.poll():
+            await asyncio.sleep(0.05)
+        conn.recv()
         closing.set()
         for s in streams:
             s.cancel()
         await asyncio.gather(*streams, return_exceptions=True)
-        ends = await _clean_up(submitter, run_ids)
-    figures = _figures(stats, elapsed, run_ids, ends, cpu, (load0, load1))
-    figures["service_cpu_s"] = None if up0 is None or up1 is None else round(up1 - up0, 1)
-    return figures
+    conn.send(("stats", {"events": stats.events, "missed": stats.missed,
+                         "lag_ms": stats.lag_ms, "errors": dict(stats.errors)}))
 
 
 async def _clean_up(client: Any, run_ids: list[str]) -> list[dict[str, Any]]:

@@ -78,26 +78,39 @@ def _progress(coordinator: Any, stop: threading.Event) -> None:
         coordinator.unsubscribe(events)
 
 
-def _start_api(coordinator: Any, campaigns: Any, host: str | None, port: int | None,
-               log_level: str) -> Any:
-    """Serve the REST API in this process. An explicit --port/$PLUMEFORGE_PORT that cannot be
-    bound is an error; the default port in use only costs a warning (the runs go on)."""
-    from services.api import ApiServer, Settings, create_app
+def _api_settings(host: str | None, port: int | None) -> Any:
+    from services.api import Settings
 
     given = {k: v for k, v in {"host": host, "port": port}.items() if v is not None}
-    settings = Settings(**given)  # type: ignore[arg-type]
-    server = ApiServer(create_app(settings, coordinator, campaigns), settings.host, settings.port,
-                       "warning" if log_level.upper() != "DEBUG" else "debug")
+    return Settings(**given)  # type: ignore[arg-type]
+
+
+def _start_api(coordinator: Any, campaigns: Any, own: Any, settings: Any, port: int | None,
+               log_level: str) -> Any:
+    """Serve the REST API: from its own process when `own` (an ApiProcess), else from a
+    thread of this one. An explicit --port/$PLUMEFORGE_PORT that cannot be bound is an
+    error; the default port in use only costs a warning (the runs go on)."""
+    from services.api import ApiServer, create_app
+
+    level = "warning" if log_level.upper() != "DEBUG" else "debug"
+    server = own or ApiServer(create_app(settings, coordinator, campaigns), settings.host,
+                              settings.port, level)
     try:
-        server.start()
+        if own is not None:
+            bound = own.listening()
+        else:
+            server.start()
+            bound = server.port
     except RuntimeError as err:
+        if own is not None:
+            own.stop()
         if port is not None or "PLUMEFORGE_PORT" in os.environ:
             coordinator.close()
             raise typer.BadParameter(str(err), param_hint="--port") from None
         typer.echo(f"warning: {err}; serving no API (use --port)", err=True)
         return None
     shown = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
-    base = f"http://{shown}:{server.port}"
+    base = f"http://{shown}:{bound}"
     typer.echo(f"Dashboard on {base}/  (API docs on {base}/docs"
                f"{', token required for changes' if settings.api_token else ''})", err=True)
     return server
@@ -164,6 +177,10 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             "--worker-grace", min=0.0, max=3600.0,
             help="seconds an unreachable worker keeps its jobs before it counts as gone (a "
                  "busy machine's link lease can run out)")] = 10.0,
+        nice: Annotated[int, typer.Option(
+            "--nice", min=0, max=19,
+            help="niceness added to the coordinator and the local workers (not to the API's "
+                 "process): on a busy machine the dashboard and API answer first")] = 5,
     ) -> None:
         """The service: coordinator, in-process Zenoh router, local workers and REST API, on
         a SQLite file (`submit`, `campaign submit` and the dashboard send it work).
@@ -172,11 +189,20 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         unless --no-api."""
         from common.config import ConfigError, load_experiment
         from common.wire import Keys
+        from plumeforge.api_process import ApiProcess
         from services.api import Settings
-        from services.campaigns import CampaignManager
-        from services.coordinator import Coordinator, VerifyPolicy, ZenohTransport
+        from services.campaigns import CAMPAIGN_CALLS, CampaignManager
+        from services.coordinator import (
+            COORDINATOR_CALLS,
+            STATUS_BEFORE,
+            Coordinator,
+            RpcAddress,
+            RpcServer,
+            VerifyPolicy,
+            ZenohTransport,
+        )
         from services.store import open_store
-        from workers import start_worker_processes
+        from workers import batch_scheduling, start_worker_processes
 
         logging.basicConfig(level=log_level,
                             format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -184,9 +210,27 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             experiments = [load_experiment(s) for s in submit or []]
         except ConfigError as err:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
-        store = open_store(db)
-        transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,
-                                   connect=router, config_file=zenoh_config)
+        settings = None if no_api else _api_settings(host, port)
+        # the API in a process of its own (plumeforge/api_process.py), forked before any
+        # thread starts; a memory store cannot be shared, so its API stays in this process
+        rpc, own = None, None
+        if settings is not None and db != "memory":
+            rpc = RpcAddress()
+            own = ApiProcess(db, rpc, settings, "debug" if log_level == "DEBUG" else "warning")
+        # from here on (every thread of this process, the local workers) the evolution is
+        # batch work, below the API's process: a busy machine answers requests first
+        if nice:
+            os.nice(nice)
+        batch_scheduling()
+        try:
+            store = open_store(db)
+            transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,
+                                       connect=router, config_file=zenoh_config)
+        except BaseException:
+            if own is not None:
+                own.stop()
+                rpc.remove()  # type: ignore[union-attr]
+            raise
         coordinator = Coordinator(store, transport, max_attempts=max_attempts,
                                   verify=VerifyPolicy(verify_fraction, verify_new_best),
                                   grace_s=worker_grace)
@@ -194,8 +238,14 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         run_ids += [coordinator.submit(exp) for exp in experiments]
         campaigns = CampaignManager(coordinator, Settings().campaign_concurrency)
         campaigns.start()  # every campaign left running goes on
+        server = None if rpc is None else RpcServer(
+            rpc, {"coordinator": (coordinator, COORDINATOR_CALLS),
+                  "campaigns": (campaigns, CAMPAIGN_CALLS)},
+            coordinator.subscribe, coordinator.unsubscribe, status=coordinator.status,
+            status_before=STATUS_BEFORE)
         endpoint = router or zenoh_endpoint
-        api = None if no_api else _start_api(coordinator, campaigns, host, port, log_level)
+        api = None if settings is None else _start_api(coordinator, campaigns, own, settings,
+                                                       port, log_level)
         procs = (start_worker_processes(endpoint, workers, prefix, log_level, zenoh_config)
                  if workers else [])
         typer.echo(f"coordinator on {endpoint}, store {_shown(db)}, {workers} local worker(s); "
@@ -223,6 +273,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                     typer.echo(describe_run(store, summary))
             if api is not None:
                 api.stop()
+            if server is not None:
+                server.close()
             campaigns.close()
             coordinator.close()
 

@@ -24,24 +24,26 @@ from services.api._routes_runs import router as runs_router
 from services.api._service import RunService
 from services.api._settings import Settings
 from services.api._validations import ValidationService
-from services.campaigns import CampaignManager
-from services.coordinator import Coordinator
+from services.campaigns import CampaignManager, RemoteCampaigns
+from services.coordinator import CoordinatorApi
 
 __all__ = ["DASHBOARD_DIR", "create_app"]
 
 DASHBOARD_DIR = Path(__file__).parent / "dashboard"  # the static dashboard, served at /
 
 
-def create_app(settings: Settings, coordinator: Coordinator,
-               campaigns: CampaignManager | None = None) -> FastAPI:
-    """The REST API over `coordinator` (which lives in this process and owns the store).
+def create_app(settings: Settings, coordinator: CoordinatorApi,
+               campaigns: CampaignManager | RemoteCampaigns | None = None) -> FastAPI:
+    """The REST API over `coordinator`: one in this process, or a RemoteCoordinator (the
+    API served from a process of its own, as `plumeforge up` does).
 
     `campaigns` follows the campaigns (`plumeforge up` makes and starts one, so they go on
     without the API too); without it the app makes one and starts it with the app.
     """
     runs = RunService(coordinator, settings.max_run_evaluations)
     validations = ValidationService(runs, settings.validation_threads)
-    manager = campaigns or CampaignManager(coordinator, settings.campaign_concurrency)
+    manager: CampaignManager | RemoteCampaigns = (
+        campaigns or CampaignManager(coordinator, settings.campaign_concurrency))
     hub = EventHub(coordinator)
 
     @asynccontextmanager

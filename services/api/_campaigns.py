@@ -22,7 +22,7 @@ from common.campaign import (
 from common.config import ConfigError
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
-from services.campaigns import CampaignManager, evolved_runs
+from services.campaigns import CampaignManager, RemoteCampaigns, evolved_runs
 from services.store import CAMPAIGN_STATUSES, CampaignRecord, StoreError
 
 __all__ = ["CampaignService"]
@@ -31,7 +31,8 @@ __all__ = ["CampaignService"]
 class CampaignService:
     """Create, list, cancel and read campaigns over one CampaignManager."""
 
-    def __init__(self, runs: RunService, manager: CampaignManager, max_runs: int) -> None:
+    def __init__(self, runs: RunService, manager: CampaignManager | RemoteCampaigns,
+                 max_runs: int) -> None:
         self.runs = runs
         self.manager = manager
         self.store = manager.store

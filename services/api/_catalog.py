@@ -18,7 +18,7 @@ from common.config import (
     load_experiment,
 )
 from services.api._errors import NotFoundError
-from services.coordinator import Coordinator
+from services.coordinator import CoordinatorApi
 
 __all__ = ["Catalog"]
 
@@ -27,7 +27,7 @@ class Catalog:
     """Read-only views: workers, bundled experiments (the templates a run starts from) and
     bundled environments (configs, plume maps, filament tracks, pictures)."""
 
-    def __init__(self, coordinator: Coordinator) -> None:
+    def __init__(self, coordinator: CoordinatorApi) -> None:
         self.coordinator = coordinator
 
     def workers(self, live_only: bool = False) -> dict[str, Any]:

@@ -1,10 +1,11 @@
 """Server-Sent Events: the coordinator's thread-side events bridged to asyncio subscribers.
 
 One bridge thread reads one coordinator subscription (a ``queue.Queue``) and
-hands each event to every connected client's ``asyncio.Queue`` through
-``loop.call_soon_threadsafe``, so the event loop never blocks on a thread
-queue. An event reaches a client within milliseconds of its emission (the
-coordinator emits a generation right after its commit).
+hands the events of each 50 ms (``FLUSH_S``) to every connected client's
+``asyncio.Queue`` with one ``loop.call_soon_threadsafe``, so the event loop never
+blocks on a thread queue, and a client gets what queued up for it in one write. An
+event reaches a client within about 50 ms of its emission (the coordinator emits a
+generation right after its commit).
 
 Wire format (text/event-stream), one event::
 
@@ -30,13 +31,14 @@ from collections.abc import AsyncIterator
 from typing import Any
 
 from services.api._schemas import clean
-from services.coordinator import Coordinator
+from services.coordinator import CoordinatorApi
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
 STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left",
                   "worker_quarantined", "campaign_trial", "campaign_status")
 Event = tuple[str | None, str]  # the run it is of (None: any), its SSE text
+FLUSH_S = 0.05  # events are sent in batches at most this often
 
 
 def format_sse(event_id: int, kind: str, data: dict[str, Any]) -> str:
@@ -46,7 +48,7 @@ def format_sse(event_id: int, kind: str, data: dict[str, Any]) -> str:
 class EventHub:
     """Fans the coordinator's events out to asyncio queues, one per connected client."""
 
-    def __init__(self, coordinator: Coordinator) -> None:
+    def __init__(self, coordinator: CoordinatorApi) -> None:
         self.coordinator = coordinator
         self._clients: set[tuple[asyncio.AbstractEventLoop, asyncio.Queue[Event | None]]] = set()
         self._lock = threading.Lock()
@@ -66,22 +68,36 @@ class EventHub:
             self.coordinator.unsubscribe(self._source)
         if self._thread is not None:
             self._thread.join(timeout=2)
-        self._broadcast(None)  # ends every open stream
+        self._broadcast([None])  # ends every open stream
 
     def _pump(self) -> None:
         assert self._source is not None
         while not self._stop.is_set():
             try:
-                kind, data = self._source.get(timeout=0.25)
+                events = [self._source.get(timeout=0.25)]
             except queue.Empty:
                 continue
-            if kind in STREAMED_KINDS:  # formatted once, whatever the number of clients
-                body = clean({**data, "emitted_at": time.time()})
-                self._broadcast((body.get("run_id"), format_sse(next(self._ids), kind, body)))
+            # what comes in the next FLUSH_S goes with it: one wake-up of the event loop and
+            # one write per client for all of them (at 100 events a second and 50 clients
+            # that is 5,000 writes a second fewer than one per event)
+            time.sleep(FLUSH_S)
+            while len(events) < 1000:
+                try:
+                    events.append(self._source.get_nowait())
+                except queue.Empty:
+                    break
+            now = time.time()
+            out: list[Event | None] = []
+            for kind, data in events:
+                if kind in STREAMED_KINDS:  # formatted once, whatever the number of clients
+                    body = clean({**data, "emitted_at": now})
+                    out.append((body.get("run_id"), format_sse(next(self._ids), kind, body)))
+            if out:
+                self._broadcast(out)
 
-    def _broadcast(self, event: Event | None) -> None:
-        """Hand `event` to every client: one wake-up per event loop (uvicorn has one),
-        not one per client."""
+    def _broadcast(self, events: list[Event | None]) -> None:
+        """Hand `events` to every client: one wake-up per event loop (uvicorn has one),
+        not one per client or per event."""
         with self._lock:
             clients = list(self._clients)
         by_loop: dict[asyncio.AbstractEventLoop, list[asyncio.Queue[Event | None]]] = {}
@@ -89,7 +105,7 @@ class EventHub:
             by_loop.setdefault(loop, []).append(q)
         for loop, queues in by_loop.items():
             with contextlib.suppress(RuntimeError):  # that loop has closed
-                loop.call_soon_threadsafe(_offer_all, queues, event)
+                loop.call_soon_threadsafe(_offer_all, queues, events)
 
     async def stream(self, run_id: str | None = None,
                      keepalive_s: float = 15.0) -> AsyncIterator[str]:
@@ -105,19 +121,27 @@ class EventHub:
                 except TimeoutError:
                     yield ": keep-alive\n\n"
                     continue
+                # what else is queued goes in the same chunk: under load, one write per
+                # client carries many events, not one write per event
+                batch = [event]
+                while event is not None and not client[1].empty():
+                    event = client[1].get_nowait()
+                    batch.append(event)
+                text = "".join(e[1] for e in batch if e is not None
+                               and (run_id is None or e[0] in (None, run_id)))
+                if text:
+                    yield text
                 if event is None:
                     return
-                of_run, text = event
-                if run_id is None or of_run in (None, run_id):
-                    yield text
         finally:
             with self._lock:
                 self._clients.discard(client)
 
 
-def _offer_all(queues: list[asyncio.Queue[Event | None]], event: Event | None) -> None:
+def _offer_all(queues: list[asyncio.Queue[Event | None]], events: list[Event | None]) -> None:
     for q in queues:
-        _offer(q, event)
+        for event in events:
+            _offer(q, event)
 
 
 def _offer(q: asyncio.Queue[Event | None], event: Event | None) -> None:

@@ -42,7 +42,7 @@ def api_version() -> dict[str, str]:
 
 
 @router.get("/workers", tags=["workers"], responses=errors(422))
-def workers(request: Request, live: bool = False) -> dict[str, Any]:
+async def workers(request: Request, live: bool = False) -> dict[str, Any]:
     """Workers live and past: processes, evaluations, throughput, jobs in flight."""
     return _catalog(request).workers(live)
 

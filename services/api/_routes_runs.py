@@ -1,4 +1,12 @@
-"""/api/runs: runs, their generations, individuals, trajectories and validations."""
+"""/api/runs: runs, their generations, individuals, trajectories and validations.
+
+The reads a dashboard repeats every few seconds (the runs, a run, its new generations;
+and /api/workers) are ``async`` routes: a few store reads of a millisecond or two, run
+on the event loop, with no hop to the thread pool and back (each hop waits for the
+interpreter lock; under load that was most of a request's time, see
+docs/measurements/api-load.md). Every route that may take longer, or waits for the
+coordinator, stays a plain function, run in the thread pool.
+"""
 
 from __future__ import annotations
 
@@ -72,7 +80,7 @@ def create_run(request: Request,
     **errors(422),
     **links(200, "a page of runs, oldest first",
             **run_links("get_run", run_id="$response.body#/runs/0/run_id"))})
-def list_runs(request: Request,
+async def list_runs(request: Request,
               status: Annotated[str | None, Query(max_length=32, description="one of "
                                                   f"{', '.join(RUN_STATUSES)}; empty or absent: "
                                                   "every run")] = None,
@@ -91,7 +99,7 @@ def list_runs(request: Request,
     **errors(404, 422),
     **links(200, "the run", **run_links("generations", "best_of_run", "trajectories",
                                         run_id=THIS_RUN))})
-def get_run(request: Request, run_id: RunId) -> RunOut:
+async def get_run(request: Request, run_id: RunId) -> RunOut:
     svc = _runs(request)
     return run_out(svc.get_run(run_id), svc.final_validations(run_id).get(run_id))
 
@@ -143,7 +151,7 @@ def delete_run(request: Request, run_id: RunId) -> Response:
     **links(200, "the committed generations' statistics", **{
         target: {"parameters": {"run_id": THIS_RUN, "generation": "$response.body#/0/generation"}}
         for target in ("best_of_generation", "individuals")})})
-def generations(request: Request, run_id: RunId, after: After = -1) -> list[dict[str, Any]]:
+async def generations(request: Request, run_id: RunId, after: After = -1) -> list[dict[str, Any]]:
     return [generation_out(g) for g in _runs(request).generations(run_id, after)]
 
 

@@ -1,4 +1,4 @@
-"""uvicorn in a thread of the coordinator's process (``plumeforge up``), stopped cleanly."""
+"""uvicorn in a thread (of the API's own process under ``plumeforge up``), stopped cleanly."""
 
 from __future__ import annotations
 

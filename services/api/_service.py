@@ -22,7 +22,7 @@ import numpy as np
 from common.config import ExperimentConfig
 from common.evolution import Method, method_of
 from services.api._errors import ConflictError, InvalidError, NotFoundError
-from services.coordinator import Coordinator, CoordinatorError
+from services.coordinator import CoordinatorApi, CoordinatorError
 from services.store import (
     FINISHED_STATUSES,
     RUN_STATUSES,
@@ -42,7 +42,7 @@ _PER_INSTANCE = ("durations_s", "episodes")  # left out of a run's validation su
 class RunService:
     """Runs, generations, individuals and trajectories over one coordinator."""
 
-    def __init__(self, coordinator: Coordinator, max_run_evaluations: int = 10**8) -> None:
+    def __init__(self, coordinator: CoordinatorApi, max_run_evaluations: int = 10**8) -> None:
         self.coordinator = coordinator
         self.store = coordinator.store
         self.max_run_evaluations = max_run_evaluations
@@ -105,7 +105,8 @@ class RunService:
         if status is not None and status not in RUN_STATUSES:
             raise InvalidError(f"unknown status; allowed: {', '.join(RUN_STATUSES)}",
                           ["query", "status"], status)
-        runs = [r for r in self.store.list_runs(status) if tag is None or tag in r.tags]
+        runs = [r for r in self.store.list_runs(status, with_state=False)
+                if tag is None or tag in r.tags]
         return len(runs), runs[offset:offset + limit]
 
     def final_validations(self, run_id: str | None = None) -> dict[str, dict[str, Any]]:
@@ -125,10 +126,12 @@ class RunService:
             raise InvalidError(str(err), ["body", "tags"], tags) from None
         return self.get_run(run_id)
 
-    def get_run(self, run_id: str) -> RunRecord:
+    def get_run(self, run_id: str, with_state: bool = False) -> RunRecord:
+        """The run (NotFoundError if unknown); its engine state (the population's blob) only
+        if asked for."""
         try:
-            return self.coordinator.run(run_id)
-        except CoordinatorError:
+            return self.store.get_run(run_id, with_state=with_state)
+        except StoreError:
             raise NotFoundError(f"unknown run {run_id!r}", ["path", "run_id"], run_id) from None
 
     def control(self, run_id: str, action: str) -> RunRecord:

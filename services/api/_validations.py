@@ -176,7 +176,7 @@ class ValidationService:
 
     def list(self, run_id: str) -> dict[str, Any]:
         self.resume()
-        run = self.runs.get_run(run_id)
+        run = self.runs.get_run(run_id, with_state=True)  # for _best_generation
         method = self.runs.engine(run)
         stored = [{"generation": v.generation, "created_at": v.created_at,
                    "best_generation": self._best_generation(run, method),

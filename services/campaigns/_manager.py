@@ -34,7 +34,7 @@ from services.campaigns._runner import (
     transfers_of,
     trial_row,
 )
-from services.coordinator import Coordinator, CoordinatorError
+from services.coordinator import CoordinatorApi, CoordinatorError
 from services.store import CampaignRecord, CampaignRunRecord, StoreError
 
 __all__ = ["CampaignManager", "run_campaign"]
@@ -47,7 +47,7 @@ _LIVE = ("queued", "running")
 class CampaignManager:
     """Submit, follow, cancel and read campaigns over one coordinator."""
 
-    def __init__(self, coordinator: Coordinator, concurrency: int = 4,
+    def __init__(self, coordinator: CoordinatorApi, concurrency: int = 4,
                  on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
         self.coordinator = coordinator
         self.store = coordinator.store
@@ -223,7 +223,7 @@ class CampaignManager:
 
 
 
-def run_campaign(coordinator: Coordinator, campaign: CampaignConfig, concurrency: int = 4,
+def run_campaign(coordinator: CoordinatorApi, campaign: CampaignConfig, concurrency: int = 4,
                  on_progress: Callable[[dict[str, Any]], None] | None = None) -> list[Row]:
     """Run a whole campaign on `coordinator` and return its rows in (trial, cell) order;
     `on_progress` gets :meth:`CampaignManager.progress` every 0.2 s and at the end."""

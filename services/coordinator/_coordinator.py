@@ -38,6 +38,14 @@ class CoordinatorError(ValueError):
     """A request the coordinator refuses (unknown run, wrong state)."""
 
 
+def run_of(store: Store, run_id: str) -> RunRecord:
+    """The run's record; CoordinatorError for an unknown id."""
+    try:
+        return store.get_run(run_id)
+    except StoreError:
+        raise CoordinatorError(f"unknown run {run_id!r}") from None
+
+
 class Coordinator:
     """Runs many runs at once over one dispatcher; resumes unfinished runs on start."""
 
@@ -125,10 +133,7 @@ class Coordinator:
             return self._loops.get(run_id)
 
     def run(self, run_id: str) -> RunRecord:
-        try:
-            return self.store.get_run(run_id)
-        except StoreError:
-            raise CoordinatorError(f"unknown run {run_id!r}") from None
+        return run_of(self.store, run_id)
 
     def pause(self, run_id: str) -> None:
         """Stop the run now (the generation being evaluated is dropped unless all its results
@@ -316,6 +321,10 @@ class Coordinator:
             w = self._workers.get(worker_id)
             if w is not None:
                 w["evaluations"] += n
+
+    def status(self) -> dict[str, Any]:
+        """What a RemoteCoordinator shows of this one: its snapshot and live processes."""
+        return {"snapshot": self.snapshot(), "worker_processes": self.worker_processes()}
 
     def snapshot(self) -> dict[str, Any]:
         with self._lock:

@@ -46,11 +46,13 @@ def run_row(r: RunRecord) -> dict[str, Any]:
     return _fields(r)
 
 
-def run_of(row: RunRow) -> RunRecord:
+def run_of(row: RunRow, with_state: bool = True) -> RunRecord:
+    """The record of `row`; its engine_state None unless `with_state` (not loaded then)."""
     return RunRecord(run_id=row.run_id, name=row.name, experiment=row.experiment, seed=row.seed,
                      status=row.status,  # type: ignore[arg-type]
                      created_at=row.created_at, updated_at=row.updated_at,
-                     generations_done=row.generations_done, engine_state=row.engine_state,
+                     generations_done=row.generations_done,
+                     engine_state=row.engine_state if with_state else None,
                      best_fitness=row.best_fitness, message=row.message,
                      tags=list(row.tags or []))
 

@@ -189,12 +189,14 @@ class Store(abc.ABC):
         """Insert a new run (StoreError if the run_id exists)."""
 
     @abc.abstractmethod
-    def get_run(self, run_id: str) -> RunRecord:
-        """The run (StoreError if unknown)."""
+    def get_run(self, run_id: str, *, with_state: bool = True) -> RunRecord:
+        """The run (StoreError if unknown); its `engine_state` None unless `with_state`
+        (the population's blob is the one large field, and most readers want the rest)."""
 
     @abc.abstractmethod
-    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
-        """All runs (optionally of one status), oldest first."""
+    def list_runs(self, status: RunStatus | None = None, *,
+                  with_state: bool = True) -> list[RunRecord]:
+        """All runs (optionally of one status), oldest first; `with_state` as in get_run."""
 
     @abc.abstractmethod
     def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:

@@ -69,6 +69,10 @@ def _record(rec: T) -> T:
     return dataclasses.replace(rec, **changes) if changes else rec  # type: ignore[type-var]
 
 
+def _stateless(run: RunRecord, with_state: bool) -> RunRecord:
+    return run if with_state else dataclasses.replace(run, engine_state=None)
+
+
 def _copy(value: T) -> T:
     """A record, or a list of records, detached from the caller's objects."""
     if isinstance(value, list):
@@ -119,16 +123,18 @@ class MemoryStore(Store):
             self._runs[run.run_id] = _copy(run)
             self._generations[run.run_id] = []
 
-    def get_run(self, run_id: str) -> RunRecord:
+    def get_run(self, run_id: str, *, with_state: bool = True) -> RunRecord:
         with self._lock:
-            return _copy(self._run(run_id))
+            return _stateless(_copy(self._run(run_id)), with_state)
 
-    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
+    def list_runs(self, status: RunStatus | None = None, *,
+                  with_state: bool = True) -> list[RunRecord]:
         if status is not None:
             check_status(status)
         with self._lock:
             runs = [r for r in self._runs.values() if status is None or r.status == status]
-            return _copy(sorted(runs, key=lambda r: (r.created_at, r.run_id)))
+            return [_stateless(r, with_state)
+                    for r in _copy(sorted(runs, key=lambda r: (r.created_at, r.run_id)))]
 
     def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
         check_status(status)

@@ -27,7 +27,7 @@ from sqlalchemy import (
     update,
 )
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.orm import Session, defer, sessionmaker
 
 from services.store import _convert as cv
 from services.store import _json
@@ -79,6 +79,7 @@ from services.store._models import (
 __all__ = ["SQLAlchemyStore"]
 
 _BUSY_TIMEOUT_MS = 30_000
+_NO_STATE = (defer(RunRow.engine_state, raiseload=True),)  # a run read without its blob
 _INDIVIDUALS = cast(Table, IndividualRow.__table__)
 _CHUNK = 500  # ids per IN (...) list, well under every backend's parameter limit
 
@@ -141,19 +142,22 @@ class SQLAlchemyStore(Store):
                 raise StoreError(f"run {run.run_id} exists")
             s.execute(insert(RunRow), [cv.run_row(run)])
 
-    def get_run(self, run_id: str) -> RunRecord:
+    def get_run(self, run_id: str, *, with_state: bool = True) -> RunRecord:
         with self._read() as s:
-            row = s.get(RunRow, run_id)
+            row = s.get(RunRow, run_id, options=() if with_state else _NO_STATE)
             if row is None:
                 raise StoreError(f"unknown run {run_id}")
-            return cv.run_of(row)
+            return cv.run_of(row, with_state)
 
-    def list_runs(self, status: RunStatus | None = None) -> list[RunRecord]:
+    def list_runs(self, status: RunStatus | None = None, *,
+                  with_state: bool = True) -> list[RunRecord]:
         q = select(RunRow).order_by(RunRow.created_at, RunRow.run_id)
+        if not with_state:
+            q = q.options(*_NO_STATE)
         if status is not None:
             q = q.where(RunRow.status == check_status(status))
         with self._read() as s:
-            return [cv.run_of(r) for r in s.scalars(q)]
+            return [cv.run_of(r, with_state) for r in s.scalars(q)]
 
     def set_run_status(self, run_id: str, status: RunStatus, message: str = "") -> None:
         check_status(status)

@@ -4,6 +4,7 @@ names another: a server where the suite may create and drop its own databases)."
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import struct
 import threading
@@ -135,6 +136,25 @@ def test_commit_generation_advances_the_run(store: Store) -> None:
     assert got.best_fitness == 8.0  # generation 2's best
     assert [g.generation for g in store.list_generations("r1")] == [0, 1, 2]
     assert store.list_generations("r1")[1] == rec.generation("r1", 1)
+
+
+def test_a_run_read_without_its_state(store: Store) -> None:
+    """with_state=False: every field as read with it, but no engine state (the API's lists
+    and lookups do not load the population's blob)."""
+    for run_id, t in (("a", 100.0), ("b", 200.0)):
+        store.create_run(rec.run(run_id, created_at=t))
+    for g in range(2):
+        rec.commit(store, "a", g)
+    full, light = store.get_run("a"), store.get_run("a", with_state=False)
+    assert full.engine_state == rec.state(1) and light.engine_state is None
+    assert dataclasses.replace(light, engine_state=full.engine_state) == full
+    listed = store.list_runs(with_state=False)
+    assert [r.run_id for r in listed] == ["a", "b"]
+    assert [r.engine_state for r in listed] == [None, None]
+    assert [dataclasses.replace(r, engine_state=None) for r in store.list_runs()] == listed
+    assert store.get_run("a").engine_state == rec.state(1)  # the stored state is untouched
+    with pytest.raises(StoreError, match="unknown run nope"):
+        store.get_run("nope", with_state=False)
 
 
 @pytest.mark.parametrize("bad", [0, 2, 5, -1])
