@@ -104,7 +104,8 @@ def _serve(conn: Connection, parent_end: Connection, db: str, address: RpcAddres
         store = open_store(db)
         rpc = RpcClient(address)
         coordinator = RemoteCoordinator(rpc, store, STREAMED_KINDS)
-        server = ApiServer(create_app(settings, coordinator, RemoteCampaigns(rpc, store)),
+        server = ApiServer(create_app(settings, coordinator,
+                                      RemoteCampaigns(rpc, coordinator.store)),
                            settings.host, settings.port, log_level)
         server.start()
     except Exception as err:

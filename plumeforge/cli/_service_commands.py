@@ -195,6 +195,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         from services.coordinator import (
             COORDINATOR_CALLS,
             STATUS_BEFORE,
+            STORE_WRITES,
             Coordinator,
             RpcAddress,
             RpcServer,
@@ -240,7 +241,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         campaigns.start()  # every campaign left running goes on
         server = None if rpc is None else RpcServer(
             rpc, {"coordinator": (coordinator, COORDINATOR_CALLS),
-                  "campaigns": (campaigns, CAMPAIGN_CALLS)},
+                  "campaigns": (campaigns, CAMPAIGN_CALLS), "store": (store, STORE_WRITES)},
             coordinator.subscribe, coordinator.unsubscribe, status=coordinator.status,
             status_before=STATUS_BEFORE)
         endpoint = router or zenoh_endpoint

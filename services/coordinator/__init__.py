@@ -6,6 +6,7 @@ from services.coordinator._inprocess import InProcessLink, InProcessTransport
 from services.coordinator._remote import (
     COORDINATOR_CALLS,
     STATUS_BEFORE,
+    STORE_WRITES,
     CoordinatorApi,
     RemoteCoordinator,
 )
@@ -15,7 +16,7 @@ from services.coordinator._transport import Gate, Transport
 from services.coordinator._verify import Verifier, VerifyPolicy, same_result
 from services.coordinator._zenoh import ZenohTransport
 
-__all__ = ["COORDINATOR_CALLS", "STATUS_BEFORE", "Coordinator", "CoordinatorApi",
+__all__ = ["COORDINATOR_CALLS", "STATUS_BEFORE", "STORE_WRITES", "Coordinator", "CoordinatorApi",
            "CoordinatorError", "Dispatcher", "Gate", "InProcessLink", "InProcessTransport", "Job",
            "JobFailedError", "JobSizing", "PendingQuery", "RemoteCoordinator", "RpcAddress",
            "RpcClient", "RpcError", "RpcServer", "RunLoop", "Transport", "Verifier",

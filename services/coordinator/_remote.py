@@ -12,21 +12,30 @@ its events.
 from __future__ import annotations
 
 import contextlib
+import functools
 import queue
 import threading
 import time
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 from common.config import ExperimentConfig
 from services.coordinator._coordinator import run_of
 from services.coordinator._rpc import STATUS, RpcClient
 from services.store import RunRecord, Store
 
-__all__ = ["COORDINATOR_CALLS", "STATUS_BEFORE", "CoordinatorApi", "RemoteCoordinator"]
+__all__ = ["COORDINATOR_CALLS", "STATUS_BEFORE", "STORE_WRITES", "CoordinatorApi",
+           "RemoteCoordinator", "remote_store"]
 
 # what a RemoteCoordinator may call in the coordinator's process
 COORDINATOR_CALLS = frozenset({"submit", "pause", "resume", "cancel", "busy", "status",
                                "publish"})
+# the store's writes: a RemoteStore sends them to the coordinator's store, so one process
+# writes (SQLite: no write transaction of another process to lock against)
+STORE_WRITES = frozenset({"create_run", "set_run_status", "set_run_tags", "delete_run",
+                          "commit_generation", "add_trajectories", "add_validation",
+                          "put_requested_validation", "create_campaign", "set_campaign_status",
+                          "add_campaign_run", "delete_campaign", "upsert_jobs",
+                          "drop_unfinished_jobs", "upsert_worker"})
 # events before which the server pushes a fresh status (they change what it holds)
 STATUS_BEFORE = frozenset({"worker_joined", "worker_left", "worker_quarantined"})
 
@@ -52,8 +61,27 @@ class CoordinatorApi(Protocol):
     def unsubscribe(self, q: EventQueue) -> None: ...
 
 
+class _RemoteStore:
+    """`local` for reading; its writes (STORE_WRITES) done by the coordinator's store."""
+
+    def __init__(self, local: Store, rpc: RpcClient) -> None:
+        self._local, self._rpc = local, rpc
+
+    def __getattr__(self, name: str) -> Any:
+        if name in STORE_WRITES:
+            return functools.partial(self._rpc.call, "store", name)
+        return getattr(self._local, name)
+
+
+def remote_store(local: Store, rpc: RpcClient) -> Store:
+    """A store that reads `local` (opened on the coordinator's database in this process)
+    and writes through the coordinator's process: one writer, whatever reads."""
+    return cast(Store, _RemoteStore(local, rpc))
+
+
 class RemoteCoordinator:
-    """The coordinator of another process: reads from `store`, the rest over `rpc`.
+    """The coordinator of another process: reads from `store` (writes of the API go to
+    the coordinator's store: see :func:`remote_store`), the rest over `rpc`.
 
     Events of `kinds` come over one connection, read by a thread, and are handed to
     every local subscriber (as :meth:`Coordinator.subscribe` does in-process).
@@ -61,7 +89,7 @@ class RemoteCoordinator:
 
     def __init__(self, rpc: RpcClient, store: Store, kinds: tuple[str, ...]) -> None:
         self.rpc = rpc
-        self.store = store
+        self.store = remote_store(store, rpc)
         self._subscribers: list[EventQueue] = []
         self._lock = threading.Lock()
         self._status: dict[str, Any] | None = None  # the latest pushed: see coordinator_status

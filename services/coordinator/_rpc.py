@@ -22,6 +22,7 @@ import contextlib
 import logging
 import os
 import queue
+import socket
 import tempfile
 import threading
 import time
@@ -81,10 +82,17 @@ class RpcServer:
 
     def close(self) -> None:
         self._closed.set()
+        # closing a socket does not wake a thread blocked on it: one last connection ends
+        # the accept thread's wait, and a shutdown the reads of the connection threads
+        with contextlib.suppress(OSError), socket.socket(socket.AF_UNIX) as wake:
+            wake.connect(self.address.path)
         self._listener.close()
         with self._lock:
             connections = list(self._connections)
         for conn in connections:
+            with contextlib.suppress(OSError), socket.fromfd(
+                    conn.fileno(), socket.AF_UNIX, socket.SOCK_STREAM) as sock:
+                sock.shutdown(socket.SHUT_RDWR)
             with contextlib.suppress(OSError):
                 conn.close()
         self.address.remove()
@@ -93,9 +101,9 @@ class RpcServer:
         while not self._closed.is_set():
             try:
                 conn = self._listener.accept()
-            except OSError:  # closed
-                return
             except Exception:  # a client without the key, or one that hung up at once
+                if self._closed.is_set():
+                    return
                 log.warning("rpc: refused a connection", exc_info=True)
                 continue
             with self._lock:
@@ -111,6 +119,9 @@ class RpcServer:
                 self._calls(conn)
         except (EOFError, OSError):  # the client went away
             pass
+        except Exception:  # a closed connection read on, a message that does not unpickle
+            if not self._closed.is_set():
+                log.warning("rpc: a connection failed", exc_info=True)
         finally:
             with self._lock:
                 self._connections.discard(conn)
@@ -153,7 +164,12 @@ class RpcServer:
                     conn.send((STATUS, self._status()))
                     sent = time.monotonic()
                 if kind in kinds:
-                    conn.send((kind, data))
+                    try:
+                        conn.send((kind, data))
+                    except (EOFError, OSError):
+                        raise
+                    except Exception:  # an event that does not pickle: that event only
+                        log.warning("rpc: event %s not sent", kind, exc_info=True)
         finally:
             self._unsubscribe(source)
 
@@ -181,6 +197,8 @@ class RpcClient:
                     raise RpcError(f"the coordinator's process does not answer at "
                                    f"{self.address.path}: {err}") from None
                 time.sleep(0.05)
+            except (EOFError, OSError) as err:  # it hung up in the handshake (closing)
+                raise RpcError(f"the coordinator's process hung up: {err!r}") from None
 
     def call(self, target: str, method: str, *args: Any, **kwargs: Any) -> Any:
         conn = getattr(self._local, "conn", None)

@@ -1,0 +1,173 @@
+"""`plumeforge up` serves its API from a process of its own (plumeforge/api_process.py):
+which process holds the port, the priorities, and that the process never outlives `up`."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.api.stack import experiment, running_stack
+from tests.services.procs import PLUMEFORGE, free_port, stop
+
+
+def _children(pid: int) -> list[int]:
+    return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+
+
+def _api_process(up: int) -> int | None:
+    """up's forked child (same command line; the workers are spawned, with their own)."""
+    own = Path(f"/proc/{up}/cmdline").read_bytes()
+    found = [c for c in _children(up) if Path(f"/proc/{c}/cmdline").read_bytes() == own]
+    assert len(found) <= 1, found
+    return found[0] if found else None
+
+
+def _listening_inodes(port: int) -> set[str]:
+    """Socket inodes listening on 127.0.0.1:`port` (state 0A in /proc/net/tcp)."""
+    out = set()
+    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        fields = line.split()
+        if fields[1].endswith(f":{port:04X}") and fields[3] == "0A":
+            out.add(fields[9])
+    return out
+
+
+def _sockets(pid: int) -> set[str]:
+    out = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            out.add(target[8:-1])
+    return out
+
+
+def _nice(pid: int) -> int:
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[16])
+
+
+def _gone(pid: int, timeout_s: float = 20.0) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return True
+        if state == "Z":  # exited, not yet reaped by its (dead) parent's reaper
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_the_api_has_a_process_of_its_own_at_normal_priority(tmp_path: Path) -> None:
+    with running_stack(tmp_path) as stack, stack.client() as client:
+        up = stack.proc.pid
+        api = _api_process(up)
+        assert api is not None, "no API process under up"
+        listening = _listening_inodes(stack.port)
+        assert listening, "nothing listens on the API's port"
+        assert listening <= _sockets(api)  # the API's process holds the port ...
+        assert not listening & _sockets(up)  # ... and the coordinator's does not
+        # the evolution is batch work below it: the coordinator and its local workers
+        assert _nice(api) == 0 and _nice(up) == 5
+        assert os.sched_getscheduler(api) == os.SCHED_OTHER
+        assert os.sched_getscheduler(up) == os.SCHED_BATCH
+        workers = [c for c in _children(up) if c != api]
+        assert workers and all(_nice(w) == 5 for w in workers)
+        assert all(os.sched_getscheduler(w) == os.SCHED_BATCH for w in workers)
+        # the API's process submits through the coordinator and reads the store itself
+        run = client.post("/api/runs", json=experiment(generations=2)).json()
+        end = time.monotonic() + 120
+        while (got := client.get(f"/api/runs/{run['run_id']}").json())["status"] != "finished":
+            assert time.monotonic() < end, got
+            time.sleep(0.2)
+        gens = client.get(f"/api/runs/{run['run_id']}/generations").json()
+        assert [g["generation"] for g in gens] == [0, 1]
+        assert client.get("/api/workers?live=true").json()["live_processes"] == 1
+        # generation 0 evaluates all 30 (later ones their offspring); the coordinator saves
+        # its workers' counts every 2 s
+        end = time.monotonic() + 30
+        while sum(w["evaluations"] for w in client.get("/api/workers").json()["workers"]
+                  ) < 30:
+            assert time.monotonic() < end
+            time.sleep(0.2)
+
+
+def test_kill_9_of_up_ends_its_api_process(tmp_path: Path) -> None:
+    with running_stack(tmp_path) as stack:
+        api = _api_process(stack.proc.pid)
+        assert api is not None
+        os.kill(stack.proc.pid, signal.SIGKILL)
+        stack.proc.wait(10)
+        assert _gone(api), "the API's process outlived up"
+        end = time.monotonic() + 20  # its last thread closes the port (the first may show
+        while _listening_inodes(stack.port):  # as a zombie a moment before)
+            assert time.monotonic() < end, "the API's port is still held"
+            time.sleep(0.05)
+        with socket.socket() as s:  # and the port is free for the next up
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind(("127.0.0.1", stack.port))
+
+
+def test_a_memory_store_keeps_the_api_in_up(tmp_path: Path) -> None:
+    """A memory store cannot be read from another process: the API stays in up's."""
+    with running_stack(tmp_path, db="memory") as stack, stack.client() as client:
+        assert _api_process(stack.proc.pid) is None
+        assert _listening_inodes(stack.port) <= _sockets(stack.proc.pid)
+        assert client.get("/api/runs").json()["total"] == 0
+
+
+def test_an_explicit_port_in_use_is_an_error_and_leaves_nothing_running(
+        tmp_path: Path) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        proc = subprocess.Popen(
+            [*PLUMEFORGE, "up", "--workers", "0", "--db", str(tmp_path / "x.db"),
+             "--zenoh", f"tcp/127.0.0.1:{free_port()}", "--port", str(port)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+        try:
+            _, err = proc.communicate(timeout=120)
+        finally:
+            stop(proc)
+    assert proc.returncode == 2, err.decode()
+    text = " ".join(err.decode().split())
+    assert "--port" in text and str(port) in text
+    with pytest.raises(ProcessLookupError):  # its API process went with it
+        os.killpg(proc.pid, 0)
+
+
+def test_the_api_process_writes_through_the_coordinators_store() -> None:
+    """remote_store: reads from the store it wraps, writes sent to the server's store (one
+    process writes the database, whatever reads it)."""
+    from services.coordinator import STORE_WRITES, RpcAddress, RpcClient, RpcServer
+    from services.coordinator._remote import remote_store
+    from services.store import MemoryStore, StoreError
+    from tests.services import store_records as rec
+
+    local, coordinators = MemoryStore(), MemoryStore()
+    for s in (local, coordinators):
+        s.create_run(rec.run("r1"))
+    address = RpcAddress()
+    server = RpcServer(address, {"store": (coordinators, STORE_WRITES)},
+                       lambda n: __import__("queue").Queue(n), lambda q: None)
+    try:
+        store = remote_store(local, RpcClient(address))
+        store.set_run_tags("r1", ["seen"])
+        assert coordinators.get_run("r1").tags == ["seen"]  # written there ...
+        assert store.get_run("r1").tags == [] == local.get_run("r1").tags  # ... read here
+        with pytest.raises(StoreError, match="unknown run nope"):  # its errors, as raised
+            store.set_run_tags("nope", ["x"])
+        store.delete_run("r1")
+        assert coordinators.list_runs() == [] and len(local.list_runs()) == 1
+    finally:
+        server.close()
