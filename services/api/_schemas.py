@@ -169,8 +169,12 @@ def _view(experiment_json: str) -> dict[str, Any]:
 
 
 def generation_out(g: GenerationRecord) -> dict[str, Any]:
-    d = dataclasses.asdict(g)
-    return {k: finite(v) if isinstance(v, float) else v for k, v in d.items()}
+    """Its fields (not deep-copied: it is serialised at once), non-finite floats as None."""
+    return {k: finite(v) if isinstance(v, float) else v
+            for k in _GENERATION_FIELDS for v in (getattr(g, k),)}
+
+
+_GENERATION_FIELDS = tuple(f.name for f in dataclasses.fields(GenerationRecord))
 
 
 def trajectory_out(t: TrajectoryRecord, points: list[Any] | None = None) -> dict[str, Any]:

@@ -158,8 +158,10 @@ class RunService:
 
     # -- generations and individuals -------------------------------------------------
     def generations(self, run_id: str, after: int = -1) -> list[GenerationRecord]:
-        self.get_run(run_id)
-        return self.store.list_generations(run_id, since=after + 1)
+        found = self.store.list_generations(run_id, since=after + 1)
+        if not found:  # none yet, or no such run (404): only then is the run read
+            self.get_run(run_id)
+        return found
 
     def engine(self, run: RunRecord) -> Method:
         """The run's method (cached: building it builds the primitive set)."""
