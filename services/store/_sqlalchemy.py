@@ -104,6 +104,11 @@ class SQLAlchemyStore(Store):
             event.listen(self._engine, "connect", _sqlite_pragmas)
         upgrade_to_head(self._engine)
         self._sessions = sessionmaker(self._engine, expire_on_commit=False)
+        # Every read is one statement, so it needs no transaction around it: outside one,
+        # a PostgreSQL read is one round trip instead of three (BEGIN, the query, the
+        # ROLLBACK of the pool's reset), each a wait for the server under load.
+        self._readers = sessionmaker(self._engine.execution_options(
+            isolation_level="AUTOCOMMIT"), expire_on_commit=False)
         self._write_lock = threading.Lock()
 
     @property
@@ -122,7 +127,8 @@ class SQLAlchemyStore(Store):
                 raise StoreError(f"rejected by the database: {exc.orig}") from exc
 
     def _read(self) -> Session:
-        return self._sessions()
+        """A session for one read statement (no transaction: see __init__)."""
+        return self._readers()
 
     def _require_runs(self, session: Session, run_ids: set[str]) -> None:
         known = set(session.scalars(select(RunRow.run_id).where(RunRow.run_id.in_(run_ids))))
