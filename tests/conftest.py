@@ -12,6 +12,11 @@ import pytest
 
 from common.config import EnvironmentConfig, load_environment, with_overrides
 
+# The services the tests start run at normal priority (`up`/`worker --nice`, default 5): the
+# suite's files run side by side on the cores, and a niced stack would wait behind the
+# others. tests/api/test_api_process.py checks the default itself.
+os.environ.setdefault("PLUMEFORGE_NICE", "0")
+
 
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Compile the kernels once (tests/warm_kernels.py) on the main process, before xdist

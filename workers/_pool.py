@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
 import signal
 import time
 from typing import Any
 
-from workers._worker import Worker, worker_main
+from workers._worker import Worker, batch_scheduling, worker_main
 
 __all__ = ["run_workers", "start_worker_processes"]
 
@@ -17,15 +18,16 @@ log = logging.getLogger("plumeforge.worker")
 
 def start_worker_processes(connect: str, processes: int, prefix: str = "plumeforge",
                            log_level: str = "INFO", zenoh_config: str | None = None,
-                           worker: type[Worker] = Worker, warm: bool = True
-                           ) -> list[multiprocessing.process.BaseProcess]:
+                           worker: type[Worker] = Worker, warm: bool = True,
+                           batch: bool = True) -> list[multiprocessing.process.BaseProcess]:
     """Start `processes` spawned worker processes (spawn: never fork a Zenoh session);
-    `worker` is the loop they run (a benchmark's may answer without evaluating)."""
+    `worker` is the loop they run (a benchmark's may answer without evaluating); `batch`:
+    they run as batch work (worker_main)."""
     ctx = multiprocessing.get_context("spawn")
     procs: list[multiprocessing.process.BaseProcess] = [
         ctx.Process(target=worker_main, args=(connect, prefix, processes),
                     kwargs={"log_level": log_level, "zenoh_config": zenoh_config,
-                            "worker": worker, "warm": warm},
+                            "worker": worker, "warm": warm, "batch": batch},
                     name=f"worker-{k}", daemon=False)
         for k in range(processes)]
     for p in procs:
@@ -34,15 +36,19 @@ def start_worker_processes(connect: str, processes: int, prefix: str = "plumefor
 
 
 def run_workers(connect: str, processes: int, prefix: str = "plumeforge",
-                log_level: str = "INFO", zenoh_config: str | None = None) -> int:
-    """Run the processes until they exit; SIGTERM/SIGINT are passed on to them."""
-    procs = start_worker_processes(connect, processes, prefix, log_level, zenoh_config)
+                log_level: str = "INFO", zenoh_config: str | None = None,
+                nice: int = 5) -> int:
+    """Run the processes until they exit; SIGTERM/SIGINT are passed on to them. With `nice`
+    > 0 they run that much nicer, as batch work: the machine's own programs go first."""
+    if nice:  # this process too, so that what it starts inherits both from the start
+        os.nice(nice)
+        batch_scheduling()
+    procs = start_worker_processes(connect, processes, prefix, log_level, zenoh_config,
+                                   batch=nice > 0)
 
     def stop(signum: int, frame: Any) -> None:
         for p in procs:
             if p.is_alive() and p.pid is not None:
-                import os
-
                 os.kill(p.pid, signal.SIGTERM)
 
     signal.signal(signal.SIGTERM, stop)

@@ -304,10 +304,13 @@ def warm_up() -> None:
 
 def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
                 warm: bool = True, log_level: str = "INFO",
-                zenoh_config: str | None = None, worker: type[Worker] = Worker) -> None:
-    """Entry point of one worker process (spawned by `plumeforge worker` or `up`)."""
+                zenoh_config: str | None = None, worker: type[Worker] = Worker,
+                batch: bool = True) -> None:
+    """Entry point of one worker process (spawned by `plumeforge worker` or `up`); `batch`:
+    its threads run as batch work (:func:`batch_scheduling`)."""
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    batch_scheduling()
+    if batch:
+        batch_scheduling()
     die_with_parent()
     if warm:
         warm_up()

@@ -178,9 +178,10 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             help="seconds an unreachable worker keeps its jobs before it counts as gone (a "
                  "busy machine's link lease can run out)")] = 10.0,
         nice: Annotated[int, typer.Option(
-            "--nice", min=0, max=19,
+            "--nice", min=0, max=19, envvar="PLUMEFORGE_NICE",
             help="niceness added to the coordinator and the local workers (not to the API's "
-                 "process): on a busy machine the dashboard and API answer first")] = 5,
+                 "process), which then run as batch work: on a busy machine the dashboard "
+                 "and API answer first; 0: neither")] = 5,
     ) -> None:
         """The service: coordinator, in-process Zenoh router, local workers and REST API, on
         a SQLite file (`submit`, `campaign submit` and the dashboard send it work).
@@ -222,7 +223,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         # batch work, below the API's process: a busy machine answers requests first
         if nice:
             os.nice(nice)
-        batch_scheduling()
+            batch_scheduling()
         try:
             store = open_store(db)
             transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,
@@ -247,8 +248,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         endpoint = router or zenoh_endpoint
         api = None if settings is None else _start_api(coordinator, campaigns, own, settings,
                                                        port, log_level)
-        procs = (start_worker_processes(endpoint, workers, prefix, log_level, zenoh_config)
-                 if workers else [])
+        procs = (start_worker_processes(endpoint, workers, prefix, log_level, zenoh_config,
+                                        batch=nice > 0) if workers else [])
         typer.echo(f"coordinator on {endpoint}, store {_shown(db)}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
                    f"kernels: about a minute)", err=True)

@@ -29,12 +29,18 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         zenoh_config: Annotated[str | None, typer.Option(
             "--zenoh-config", envvar="PLUMEFORGE_ZENOH_CONFIG",
             help="Zenoh JSON5 file merged under the session (auth, TLS)")] = None,
+        nice: Annotated[int, typer.Option(
+            "--nice", min=0, max=19, envvar="PLUMEFORGE_NICE",
+            help="niceness added to the worker processes, which then run as batch work "
+                 "(Linux SCHED_BATCH): the machine's own programs go first; 0: neither")]
+        = 5,
     ) -> None:
         """Evaluate jobs for a coordinator; join and leave at any time (SIGTERM exits cleanly)."""
         from workers import run_workers
 
         typer.echo(f"{processes} worker process(es) for {connect}", err=True)
-        raise typer.Exit(run_workers(connect, processes, prefix, log_level, zenoh_config))
+        raise typer.Exit(run_workers(connect, processes, prefix, log_level, zenoh_config,
+                                     nice))
 
 
 def free_cores() -> int:

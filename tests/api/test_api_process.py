@@ -68,7 +68,9 @@ def _gone(pid: int, timeout_s: float = 20.0) -> bool:
 
 
 def test_the_api_has_a_process_of_its_own_at_normal_priority(tmp_path: Path) -> None:
-    with running_stack(tmp_path) as stack, stack.client() as client:
+    # the default niceness (the suite runs its stacks at PLUMEFORGE_NICE=0: tests/conftest)
+    with running_stack(tmp_path, env={"PLUMEFORGE_NICE": "5"}) as stack, \
+            stack.client() as client:
         up = stack.proc.pid
         api = _api_process(up)
         assert api is not None, "no API process under up"
@@ -83,6 +85,22 @@ def test_the_api_has_a_process_of_its_own_at_normal_priority(tmp_path: Path) -> 
         workers = [c for c in _children(up) if c != api]
         assert workers and all(_nice(w) == 5 for w in workers)
         assert all(os.sched_getscheduler(w) == os.SCHED_BATCH for w in workers)
+        # `plumeforge worker` on a spare machine: --nice N (env PLUMEFORGE_NICE) and batch
+        for nice, policy in ((7, os.SCHED_BATCH), (0, os.SCHED_OTHER)):
+            extra = subprocess.Popen(
+                [*PLUMEFORGE, "worker", "--connect", stack.zenoh, "--processes", "1"],
+                env={**os.environ, "PLUMEFORGE_NICE": str(nice)},
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            try:
+                end = time.monotonic() + 60
+                while not _children(extra.pid):
+                    assert time.monotonic() < end, "no worker process started"
+                    time.sleep(0.05)
+                spawned = _children(extra.pid)
+                assert _nice(extra.pid) == nice and all(_nice(c) == nice for c in spawned)
+                assert all(os.sched_getscheduler(c) == policy for c in spawned), nice
+            finally:
+                stop(extra)
         # the API's process submits through the coordinator and reads the store itself
         run = client.post("/api/runs", json=experiment(generations=2)).json()
         end = time.monotonic() + 120

@@ -101,10 +101,14 @@ def test_405_lists_the_methods_the_schema_lists(client: httpx.Client) -> None:
 
 def test_empty_filters_mean_no_filter(client: httpx.Client,
                                       finished_run: dict[str, Any]) -> None:
-    everything = client.get("/api/runs").json()
-    r = client.get("/api/runs", params={"status": ""})
-    assert r.status_code == 200, r.text
-    assert r.json()["total"] == everything["total"] >= 1
+    def ids(**params: str) -> set[str]:
+        r = client.get("/api/runs", params=params)
+        assert r.status_code == 200, r.text
+        return {run["run_id"] for run in r.json()["runs"]}
+
+    # runs an earlier test's campaign still submits may appear between the reads
+    before, unfiltered, after = ids(), ids(status=""), ids()
+    assert finished_run["run_id"] in before <= unfiltered <= after
     rid = finished_run["run_id"]
     every = client.get(f"/api/runs/{rid}/trajectories").json()
     r = client.get(f"/api/runs/{rid}/trajectories", params={"kind": ""})

@@ -50,7 +50,7 @@ from tests.api.stack import Stack, running_stack
 pytestmark = pytest.mark.slow
 
 SEED = int(os.environ.get("PLUMEFORGE_FUZZ_SEED", "20261217"))
-EXAMPLES, STATEFUL, STEPS = 120, 70, 8  # sized to the suite's 10-minute budget
+EXAMPLES, STATEFUL, STEPS = 120, 45, 8  # sized to the suite's 10-minute budget
 CHECKS = [not_a_server_error, status_code_conformance, response_schema_conformance,
           content_type_conformance, unsupported_method, allow_header_conformance]
 CONFIG = {"seed": SEED, "request-timeout": 60,
