@@ -4,10 +4,11 @@ In the coordinator's process a request waited for the interpreter lock behind th
 loops and their commits: tiny runs commit as fast as one core lets them, and the p95
 of a request was 200 to 300 ms (docs/measurements/api-load.md). In a process of its
 own the API holds its own lock. It reads the store directly (SQLite in WAL mode and
-PostgreSQL take readers in other processes) and writes what the API writes itself
-(tags, deletions, validations); what only the coordinator does or knows (submitting
-and controlling runs, campaigns, the workers' live state, the events) goes over a
-local RPC channel (services.coordinator's RpcServer, a Unix socket with a random key).
+PostgreSQL take readers in other processes); its writes (tags, deletions, requested
+validations) and what only the coordinator does or knows (submitting and controlling
+runs, campaigns, the workers' live state, the events) go over a local RPC channel
+(services.coordinator's RpcServer, a Unix socket with a random key), so the
+coordinator stays the store's one writer.
 
 The process is forked before `up` starts its first thread (the coordinator, Zenoh),
 so it starts in milliseconds with every module already imported, and never holds a

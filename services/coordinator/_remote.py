@@ -29,7 +29,7 @@ __all__ = ["COORDINATOR_CALLS", "STATUS_BEFORE", "STORE_WRITES", "CoordinatorApi
 # what a RemoteCoordinator may call in the coordinator's process
 COORDINATOR_CALLS = frozenset({"submit", "pause", "resume", "cancel", "busy", "status",
                                "publish"})
-# the store's writes: a RemoteStore sends them to the coordinator's store, so one process
+# the store's writes: remote_store sends them to the coordinator's store, so one process
 # writes (SQLite: no write transaction of another process to lock against)
 STORE_WRITES = frozenset({"create_run", "set_run_status", "set_run_tags", "delete_run",
                           "commit_generation", "add_trajectories", "add_validation",
