@@ -50,7 +50,9 @@ class ApiProcess:
                         threading.active_count())
         ctx = multiprocessing.get_context("fork")
         self._conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_serve, name="plumeforge-api",
+        # daemon: however `up` exits (an error before it serves included), multiprocessing
+        # ends this process instead of waiting for it
+        self.process = ctx.Process(target=_serve, name="plumeforge-api", daemon=True,
                                    args=(child, self._conn, db, address, settings, log_level))
         self.process.start()
         child.close()
@@ -72,9 +74,6 @@ class ApiProcess:
             raise RuntimeError(value)
         return int(value)
 
-    def alive(self) -> bool:
-        return self.process.is_alive()
-
     def stop(self, timeout_s: float = 15.0) -> None:
         """End the event streams and requests in hand, then the process."""
         with contextlib.suppress(OSError):
@@ -91,14 +90,15 @@ def _serve(conn: Connection, parent_end: Connection, db: str, address: RpcAddres
     """The API's process: serve until `up` says stop, or is gone."""
     parent_end.close()  # else the pipe would never read end-of-file when `up` dies
     # What the fork brought (every imported module) is never garbage: kept out of the
-    # collector, a full collection no longer walks it (pauses of tens of ms per request
-    # burst otherwise), and its pages stay shared with `up`.
+    # collector, as the coordinator does (Coordinator.start), so no full collection walks
+    # it, and its pages stay shared with `up`'s.
     gc.freeze()
     gc.set_threshold(50_000, 50, 100)
     # Ctrl-C reaches the terminal's whole process group; `up` then stops this process
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:  # `up` says when: it opens (and migrates) the store first
-        conn.recv()
+    try:  # `up` says when: it opens (and migrates) the store first, or fails to
+        if conn.recv() != "serve":
+            return
     except (EOFError, OSError):
         os._exit(0)
     try:
