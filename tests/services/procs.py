@@ -115,13 +115,16 @@ def last_json(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.startswith("{")]
 
 
-def local_reference(exp: str | Path) -> dict[str, Any]:
+def local_reference(exp: str | Path | dict[str, Any]) -> dict[str, Any]:
     """The result of the plain ask → evaluate → tell loop (common.evolution.evolve, one
-    process, here): an implementation independent of the coordinator's run loop. Computed
-    once per experiment (its validated JSON) in a test process: the fault tests share one."""
-    from common.config import load_experiment
+    process, here) for `exp` (a name, a YAML file or the experiment as a dict): an
+    implementation independent of the coordinator's run loop. Computed once per
+    experiment (its validated JSON) in a test process: the fault tests share one."""
+    from common.config import ExperimentConfig, load_experiment
 
-    return dict(_reference(load_experiment(exp).model_dump_json()))
+    config = (ExperimentConfig.model_validate(exp) if isinstance(exp, dict)
+              else load_experiment(exp))
+    return dict(_reference(config.model_dump_json()))
 
 
 @functools.lru_cache(maxsize=8)

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
 from tests.services.attacker import Attacker
 from tests.services.procs import (
@@ -39,10 +38,8 @@ EXP = {"name": "hard", "algorithm": "g1", "environment": "stable", "start": "cor
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory: pytest.TempPathFactory) -> list[float]:
-    path = tmp_path_factory.mktemp("ref") / "hard.yaml"
-    path.write_text(yaml.safe_dump(EXP))
-    return list(local_reference(path)["best_fitness"])
+def reference() -> list[float]:
+    return list(local_reference(EXP)["best_fitness"])
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
 from tests.services.procs import (
     Up,
@@ -33,10 +32,8 @@ EXP = {"name": "lively", "algorithm": "g1", "environment": "stable", "start": "c
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory: pytest.TempPathFactory) -> list[float]:
-    path = tmp_path_factory.mktemp("ref") / "lively.yaml"
-    path.write_text(yaml.safe_dump(EXP))
-    return list(local_reference(path)["best_fitness"])
+def reference() -> list[float]:
+    return list(local_reference(EXP)["best_fitness"])
 
 
 def _rows(db: Path, sql: str) -> list[tuple[Any, ...]]:
