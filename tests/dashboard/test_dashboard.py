@@ -108,9 +108,12 @@ def test_run_view_is_live_and_its_buttons_control_the_run(
             f"reports {reported}")
         return int(drawn), [int(g) for g in live], reported
 
-    loaded, early, _ = view_then_api()
+    loaded, _, _ = view_then_api()
     assert loaded >= 1
-    fetched = loaded - len(early)  # drawn from the page's first fetch (events may be in)
+    # what the page's first fetch drew; after it come events, and gap fetches for the events
+    # that went by while it loaded
+    fetched = int(page.get_attribute("#view > .route", "data-fetched") or -1)
+    assert 1 <= fetched <= loaded
     # three generations committed after the page loaded: each is drawn once the API
     # reports it, never before (the bounds only keep a broken page from hanging the test)
     for count in range(loaded + 1, loaded + 4):

@@ -14,6 +14,8 @@ export async function runView(ctx, runId) {
   const exp = run.experiment;
   const method = run.method; // {title, individual, size_unit, fitness_label, code_views, ...}
   const gens = await api(`/api/runs/${runId}/generations`);
+  // how many the first fetch drew (read by tests: later ones come by events or gap fetches)
+  view.dataset.fetched = String(gens.length);
   const env = await api(`/api/environments/${exp.environment}`);
 
   const head = el("div");
