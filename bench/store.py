@@ -1,4 +1,5 @@
-"""Store benchmark: `python bench/store.py [generations] [individuals]` prints ms per commit.
+"""Store benchmark: `python bench/store.py [generations] [individuals] [--postgres-temp]`
+prints ms per commit.
 
 Commits generations of 500 individuals (a genome payload in the wire's
 compact form, {"sym", "params"}, and 3 evaluations' 9 metrics each, as
@@ -6,7 +7,9 @@ g1_stable_corner's) with the generation's 34 job rows (17 done, the next
 generation's 17 queued) to a fresh SQLite file in WAL mode, the way the
 coordinator does after every tell, and to the in-memory store. The
 `sqlite_apart_*` figures upsert the job rows in a second transaction after
-the generation's, as the coordinator did until session 6, on a second file. The last line
+the generation's, as the coordinator did until session 6, on a second file. With
+`--postgres-temp` the same commits go to a throwaway local PostgreSQL server too
+(plumeforge.postgres; the `postgresql_*` figures). The last line
 is one JSON object (sqlite_commit_ms_median, sqlite_commit_ms_p90, ...); the
 *_cpu_ms_* figures are this process's CPU time, steadier on a loaded machine.
 """
@@ -19,6 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from plumeforge.postgres import temp_postgres
 from services.store import (
     GenerationRecord,
     IndividualRecord,
@@ -82,15 +86,19 @@ def _commit_ms(store: Store, generations: int, n: int, apart: bool = False
 
 
 def main() -> None:
-    generations = int(sys.argv[1]) if len(sys.argv) > 1 else 30
-    n = int(sys.argv[2]) if len(sys.argv) > 2 else 500
+    args = [a for a in sys.argv[1:] if a != "--postgres-temp"]
+    generations = int(args[0]) if args else 30
+    n = int(args[1]) if len(args) > 1 else 500
     result: dict[str, float] = {"individuals": n, "generations": generations}
     with tempfile.TemporaryDirectory() as tmp:
         sqlite = _commit_ms(open_store(Path(tmp) / "bench.db"), generations, n)
         apart = _commit_ms(open_store(Path(tmp) / "apart.db"), generations, n, apart=True)
     memory = _commit_ms(open_store("memory"), generations, n)
-    for name, (times, cpu) in (("sqlite", sqlite), ("sqlite_apart", apart),
-                               ("memory", memory)):
+    stores = [("sqlite", sqlite), ("sqlite_apart", apart), ("memory", memory)]
+    if "--postgres-temp" in sys.argv:  # a throwaway local server (no fsync: see its module)
+        with temp_postgres() as url:
+            stores.append(("postgresql", _commit_ms(open_store(url), generations, n)))
+    for name, (times, cpu) in stores:
         result[f"{name}_commit_ms_median"] = round(statistics.median(times), 2)
         result[f"{name}_commit_ms_p90"] = round(sorted(times)[int(0.9 * len(times))], 2)
         result[f"{name}_commit_ms_max"] = round(max(times), 2)

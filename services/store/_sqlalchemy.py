@@ -1,17 +1,19 @@
 """The SQLAlchemy store: SQLite (WAL) by default, any SQLAlchemy URL (PostgreSQL, ...).
 
-Portable SQL only: the SQLite pragmas in :func:`_sqlite_pragmas` are the one
-dialect-specific piece. The schema comes from alembic (upgraded to head on
-open), never from ``metadata.create_all``. One writer: the coordinator
-process; inside it a lock serialises writes, so SQLite never has to upgrade a
-reader to a writer under contention.
+Portable SQL, but for two dialect-specific pieces: the SQLite pragmas in
+:func:`_sqlite_pragmas`, and the one-statement upsert of SQLite and PostgreSQL
+(``_UPSERTS``; other dialects take a portable look-up, UPDATE and INSERT). The
+schema comes from alembic (upgraded to head on open), never from
+``metadata.create_all``. One writer: the coordinator process; inside it a lock
+serialises writes, so SQLite never has to upgrade a reader to a writer under
+contention.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, cast
 
@@ -26,6 +28,8 @@ from sqlalchemy import (
     select,
     update,
 )
+from sqlalchemy.dialects.postgresql import insert as postgresql_insert
+from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, defer, sessionmaker
 
@@ -82,6 +86,25 @@ _BUSY_TIMEOUT_MS = 30_000
 _NO_STATE = (defer(RunRow.engine_state, raiseload=True),)  # a run read without its blob
 _INDIVIDUALS = cast(Table, IndividualRow.__table__)
 _CHUNK = 500  # ids per IN (...) list, well under every backend's parameter limit
+_JOBS = cast(Table, JobRow.__table__)
+_TRAJECTORIES = cast(Table, TrajectoryRow.__table__)
+
+
+def _on_conflict_update(insert_of: Any) -> Callable[[Table], Any]:
+    """`INSERT ... ON CONFLICT (primary key) DO UPDATE SET every other column`, in the
+    dialect's own words: one statement where the portable upsert takes a look-up, an UPDATE
+    and an INSERT (on PostgreSQL each a round trip to the server)."""
+    def upsert(table: Table) -> Any:
+        stmt = insert_of(table)
+        key = [c.name for c in table.primary_key.columns]
+        return stmt.on_conflict_do_update(index_elements=key, set_={
+            c.name: stmt.excluded[c.name] for c in table.columns if c.name not in key})
+    return upsert
+
+
+# the dialects with an upsert; any other URL takes the portable path
+_UPSERTS = {"sqlite": _on_conflict_update(sqlite_insert),
+            "postgresql": _on_conflict_update(postgresql_insert)}
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
@@ -97,7 +120,9 @@ def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
 class SQLAlchemyStore(Store):
     """A :class:`Store` on any SQLAlchemy URL; the schema is migrated to head on open."""
 
-    def __init__(self, url: str, *, echo: bool = False) -> None:
+    def __init__(self, url: str, *, echo: bool = False, native_upsert: bool = True) -> None:
+        """`native_upsert=False` takes the portable upsert even on SQLite and PostgreSQL (the
+        path of every other dialect; the contract suite runs it on SQLite)."""
         self.url = url
         self._engine: Engine = create_engine(url, echo=echo, json_serializer=_json.dumps)
         if self._engine.dialect.name == "sqlite":
@@ -110,6 +135,8 @@ class SQLAlchemyStore(Store):
         self._readers = sessionmaker(self._engine.execution_options(
             isolation_level="AUTOCOMMIT"), expire_on_commit=False)
         self._write_lock = threading.Lock()
+        upsert = _UPSERTS.get(self._engine.dialect.name) if native_upsert else None
+        self._upsert = None if upsert is None else {t: upsert(t) for t in (_JOBS, _TRAJECTORIES)}
 
     @property
     def engine(self) -> Engine:
@@ -221,7 +248,7 @@ class SQLAlchemyStore(Store):
             s.execute(insert(GenerationRow), [cv.generation_row(g)])
             self._write_individuals(s, individuals)
             self._write_trajectories(s, trajectories)
-            self._write_jobs(s, jobs)
+            self._write_jobs(s, jobs, known_run=g.run_id)
 
     def _order_error(self, s: Session, g: GenerationRecord) -> StoreError:
         row = s.get(RunRow, g.run_id)
@@ -235,14 +262,19 @@ class SQLAlchemyStore(Store):
             s.execute(_INDIVIDUALS.insert(), [cv.individual_row(i) for i in individuals])
 
     def _write_trajectories(self, s: Session, trajectories: list[TrajectoryRecord]) -> None:
-        """Replace by (run, generation, kind, index): delete the old rows, insert the new."""
+        """Replace by (run, generation, kind, index), the primary key."""
         rows = last_by_key(trajectories, lambda t: (t.run_id, t.generation, t.kind, t.index))
-        for run_id, gen, kind, index in rows:
+        if not rows:
+            return
+        values = [cv.trajectory_row(t) for t in rows.values()]
+        if self._upsert is not None:
+            s.execute(self._upsert[_TRAJECTORIES], values)
+            return
+        for run_id, gen, kind, index in rows:  # portable: delete the old rows, insert the new
             s.execute(delete(TrajectoryRow).where(
                 TrajectoryRow.run_id == run_id, TrajectoryRow.generation == gen,
                 TrajectoryRow.kind == kind, TrajectoryRow.index == index))
-        if rows:
-            s.execute(insert(TrajectoryRow), [cv.trajectory_row(t) for t in rows.values()])
+        s.execute(insert(TrajectoryRow), values)
 
     def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
         q = (select(GenerationRow)
@@ -385,12 +417,20 @@ class SQLAlchemyStore(Store):
             with self._write() as s:
                 self._write_jobs(s, jobs)
 
-    def _write_jobs(self, s: Session, jobs: list[JobRecord]) -> None:
-        """Portable upsert: find which ids exist, bulk UPDATE those, bulk INSERT the rest."""
+    def _write_jobs(self, s: Session, jobs: list[JobRecord], known_run: str | None = None
+                    ) -> None:
+        """Upsert by job id. `known_run`: a run this transaction has already found (its
+        jobs need no look-up)."""
         rows = {k: cv.job_row(j) for k, j in last_by_key(jobs, lambda j: j.job_id).items()}
         if not rows:
             return
-        self._require_runs(s, {r["run_id"] for r in rows.values()})
+        run_ids = {r["run_id"] for r in rows.values()} - {known_run}
+        if run_ids:
+            self._require_runs(s, run_ids)
+        if self._upsert is not None:
+            s.execute(self._upsert[_JOBS], list(rows.values()))
+            return
+        # portable: find which ids exist, bulk UPDATE those, bulk INSERT the rest
         ids = list(rows)
         existing: set[str] = set()
         for i in range(0, len(ids), _CHUNK):

@@ -62,12 +62,15 @@ def _fresh_postgres(url: str) -> SQLAlchemyStore:
     return store
 
 
-@pytest.fixture(params=["memory", "sqlite", "postgresql"])
+# sqlite-portable: the upsert every dialect without its own takes (sqlite and postgresql
+# use INSERT ... ON CONFLICT)
+@pytest.fixture(params=["memory", "sqlite", "sqlite-portable", "postgresql"])
 def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
     if request.param == "memory":
         s: Store = MemoryStore()
-    elif request.param == "sqlite":
-        s = SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}")
+    elif request.param.startswith("sqlite"):
+        s = SQLAlchemyStore(f"sqlite:///{tmp_path / 'store.db'}",
+                            native_upsert=request.param == "sqlite")
     else:
         s = _fresh_postgres(request.getfixturevalue("postgres_url"))
     yield s
