@@ -10,6 +10,9 @@ process with httpx, for `seconds`:
 - `pollers` clients each loop over GET /api/runs, GET /api/runs/ID/generations?after=N for
   a random run (N: the last generation that poller has of it) and, every 5th round,
   GET /api/workers, then wait `poll_interval` seconds (the dashboard polls every 2 to 10 s).
+  Each starts at a random point of its first interval, as independent browsers would;
+  `in_phase` starts them all at once instead, so their requests come in bursts of
+  `pollers` (each burst queues in the API: its last request waits for all the others).
 At the end each run is cancelled, read back (its status and generations) and deleted, and
 `up` is stopped: a given store is left as it was found.
 
@@ -225,10 +228,13 @@ async def _follow(client: Any, stats: _Stats, connected: list[int],
 
 
 async def _poll(client: Any, stats: _Stats, run_ids: list[str], deadline: float,
-                interval: float, rng: random.Random) -> None:
-    """One dashboard-like client: the runs, a random run's new generations, the workers."""
+                interval: float, rng: random.Random, in_phase: bool) -> None:
+    """One dashboard-like client: the runs, a random run's new generations, the workers;
+    it starts at a random point of its first interval unless `in_phase`."""
     after: dict[str, int] = {}
     rounds = 0
+    if not in_phase:
+        await asyncio.sleep(rng.uniform(0.0, interval))
     while time.monotonic() < deadline:
         await _timed(client, stats, "GET /api/runs", "GET", "/api/runs")
         if run_ids:
@@ -245,7 +251,8 @@ async def _poll(client: Any, stats: _Stats, run_ids: list[str], deadline: float,
 
 
 async def _load(url: str, pid: int, seconds: float, runs: int, population: int, sse: int,
-                pollers: int, poll_interval: float, seed: int) -> dict[str, Any]:
+                pollers: int, poll_interval: float, seed: int, in_phase: bool
+                ) -> dict[str, Any]:
     """Every simulated client has its own connection (its own httpx client), as a browser
     would; the runs are submitted, and cleaned up, through one more."""
     import multiprocessing
@@ -286,7 +293,8 @@ async def _load(url: str, pid: int, seconds: float, runs: int, population: int, 
             run_ids = [r.json()["run_id"] for r in answers if r is not None]
             rng = random.Random(seed)
             await asyncio.gather(*(_poll(c, stats, run_ids, deadline, poll_interval,
-                                         random.Random(rng.random())) for c in polling))
+                                         random.Random(rng.random()), in_phase)
+                                   for c in polling))
             await asyncio.sleep(max(0.0, deadline - time.monotonic()))
             elapsed = time.monotonic() - t0
             cpu, cpus1, load1 = time.process_time() - cpu0, _cpus(pids), os.getloadavg()[0]
@@ -392,8 +400,8 @@ def _figures(stats: _Stats, elapsed: float, run_ids: list[str], ends: list[dict[
 
 def bench_api(seconds: float = 60.0, runs: int = 20, sse: int = 50, pollers: int = 20,
               workers: int = 2, db: str | None = None, postgres_temp: bool = False,
-              poll_interval: float = 0.5, population: int = 20, seed: int = 0
-              ) -> dict[str, Any]:
+              poll_interval: float = 0.5, population: int = 20, seed: int = 0,
+              in_phase: bool = False) -> dict[str, Any]:
     """The figures above, as a dict (BenchError, and none, if `up` does not come up)."""
     with contextlib.ExitStack() as stack:
         folder = Path(stack.enter_context(tempfile.TemporaryDirectory(
@@ -403,10 +411,10 @@ def bench_api(seconds: float = 60.0, runs: int = 20, sse: int = 50, pollers: int
         db = db or str(folder / "bench.db")
         url, pid = stack.enter_context(service(db, workers, folder))
         figures = asyncio.run(_load(url, pid, seconds, runs, population, sse, pollers,
-                                    poll_interval, seed))
+                                    poll_interval, seed, in_phase))
     return {"backend": backend_of(db), "workers": workers, "population": population,
-            "sse_clients": sse,
-            "pollers": pollers, "poll_interval_s": poll_interval, **figures}
+            "sse_clients": sse, "pollers": pollers, "poll_interval_s": poll_interval,
+            "pollers_in_phase": in_phase, **figures}
 
 
 def bench_api_command(
@@ -425,6 +433,9 @@ def bench_api_command(
     poll_interval: Annotated[float, typer.Option(
         "--poll-interval", min=0.0, max=60.0,
         help="seconds a poller waits between its rounds (0: none)")] = 0.5,
+    in_phase: Annotated[bool, typer.Option(
+        "--in-phase", help="start every poller at once, so that their requests come in "
+        "bursts (by default each starts at a random point of its first interval)")] = False,
     workers: Annotated[int, typer.Option("--workers", min=1, max=64,
                                          help="local worker processes of the service")] = 2,
     db: Annotated[str | None, typer.Option(
@@ -442,7 +453,7 @@ def bench_api_command(
                                  param_hint="--postgres-temp")
     try:
         result = bench_api(seconds, runs, sse, pollers, workers, db, postgres_temp,
-                           poll_interval, population)
+                           poll_interval, population, in_phase=in_phase)
     except BenchError as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(1) from None

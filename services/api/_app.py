@@ -73,8 +73,10 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
     app.state.started_at = time.time()
     install_error_handlers(app)
     install_security(app, settings)
-    # large JSON (maps, filament tracks, trajectories) shrinks ~5×; the SSE stream is exempt
-    app.add_middleware(GZipMiddleware, minimum_size=4096)
+    # large JSON (maps, filament tracks, trajectories) shrinks ~5×; the SSE stream is exempt.
+    # Level 1, not starlette's 9: a 21 kB runs list takes 0.04 ms instead of 0.16 ms (34 kB
+    # of generations: 0.05 instead of 0.45) for a body 14 % larger (1.5 kB instead of 1.35)
+    app.add_middleware(GZipMiddleware, minimum_size=4096, compresslevel=1)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)  # outermost: first
     app.include_router(runs_router)
     app.include_router(campaigns_router)
