@@ -90,7 +90,7 @@ async def list_runs(request: Request,
               limit: Annotated[int, Query(ge=1, le=1000)] = 100) -> RunPage:
     svc = _runs(request)
     total, runs = svc.list_runs(empty_is_none(status), offset, limit, empty_is_none(tag))
-    validations = svc.final_validations()
+    validations = svc.final_validations(runs)
     return RunPage(total=total, offset=offset, limit=limit,
                    runs=[run_out(r, validations.get(r.run_id)) for r in runs])
 
@@ -101,7 +101,8 @@ async def list_runs(request: Request,
                                         run_id=THIS_RUN))})
 async def get_run(request: Request, run_id: RunId) -> RunOut:
     svc = _runs(request)
-    return run_out(svc.get_run(run_id), svc.final_validations(run_id).get(run_id))
+    run = svc.get_run(run_id)
+    return run_out(run, svc.final_validations([run]).get(run_id))
 
 
 @router.patch("/{run_id}", response_model=RunOut, responses={
@@ -112,7 +113,8 @@ def patch_run(request: Request, run_id: RunId,
               ) -> RunOut:
     """Replace the run's tags (at any state of the run); filter with GET /api/runs?tag=."""
     svc = _runs(request)
-    return run_out(svc.set_tags(run_id, patch.tags), svc.final_validations(run_id).get(run_id))
+    run = svc.set_tags(run_id, patch.tags)
+    return run_out(run, svc.final_validations([run]).get(run_id))
 
 
 CONTROL = errors(*CHANGING, 404, 409, 422)

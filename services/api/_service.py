@@ -37,6 +37,7 @@ from services.store import (
 __all__ = ["RunService"]
 
 _PER_INSTANCE = ("durations_s", "episodes")  # left out of a run's validation summary
+_FINALS_KEPT = 100_000  # finished runs' validation summaries kept (then read again)
 
 
 class RunService:
@@ -46,6 +47,9 @@ class RunService:
         self.coordinator = coordinator
         self.store = coordinator.store
         self.max_run_evaluations = max_run_evaluations
+        # finished run -> its final validation's summary (None: it has none); a run gets it
+        # before it is marked finished and never again, so it is read once per run
+        self._finals: dict[str, dict[str, Any] | None] = {}
         self._lock = threading.Lock()
         self._engines: dict[str, Method] = {}
 
@@ -109,14 +113,27 @@ class RunService:
                 if tag is None or tag in r.tags]
         return len(runs), runs[offset:offset + limit]
 
-    def final_validations(self, run_id: str | None = None) -> dict[str, dict[str, Any]]:
-        """Each run's stored final validation (the latest one stored), summarised: its
-        numbers without the per-instance lists, and the generation it validated."""
-        out: dict[str, dict[str, Any]] = {}
-        for v in self.store.list_validations(run_id):  # by run, then generation
-            out[v.run_id] = {**{k: x for k, x in v.summary.items()
-                                if k not in _PER_INSTANCE}, "generation": v.generation}
-        return out
+    def final_validations(self, runs: list[RunRecord]) -> dict[str, dict[str, Any]]:
+        """The final validation of each finished run of `runs` (the latest one stored),
+        summarised: its numbers without the per-instance lists, and the generation it
+        validated. The run loop stores it before it marks the run finished, and nothing
+        changes it after, so each run's is read from the store once (a runs list polled
+        every second does not read every validation every second)."""
+        finished = [r.run_id for r in runs if r.status == "finished"]
+        missing = [run_id for run_id in finished if run_id not in self._finals]
+        if missing:
+            if len(self._finals) > _FINALS_KEPT:
+                self._finals.clear()
+            found: dict[str, dict[str, Any] | None] = dict.fromkeys(missing)
+            stored = self.store.list_validations(missing[0] if len(missing) == 1 else None)
+            for v in stored:  # by run, then generation: the last is the latest
+                if v.run_id in found:
+                    found[v.run_id] = {**{k: x for k, x in v.summary.items()
+                                          if k not in _PER_INSTANCE},
+                                       "generation": v.generation}
+            self._finals.update(found)
+        return {run_id: summary for run_id in finished
+                if (summary := self._finals.get(run_id)) is not None}
 
     def set_tags(self, run_id: str, tags: list[str]) -> RunRecord:
         self.get_run(run_id)
