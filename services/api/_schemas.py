@@ -107,7 +107,8 @@ class RunOut(BaseModel):
     tags: list[str] = Field(description="the run's labels (PATCH /api/runs/{run_id})")
     validation: dict[str, Any] | None = Field(
         None, description="the summary of the run's stored final validation (success_rate, "
-        "its 95 % Wilson interval, instances, durations, generation); null until it has one")
+        "its 95 % Wilson interval, instances, durations, generation); null until the run is "
+        "finished")
 
 
 class RunPatch(BaseModel):
