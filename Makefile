@@ -49,7 +49,7 @@ test: $(STAMP) $(CHROMIUM) $(POSTGRES)
 	  linted=$$?; wait $$runs; warmed=$$?; wait $$rest; warmed=$$((warmed + $$?)); \
 	  [ $$warmed = 0 ] || echo "warming the numba kernels failed (python -m tests.warm_kernels)"; \
 	  [ $$linted = 0 ] && [ $$warmed = 0 ]
-	PLUMEFORGE_WARM=0 $(VENV)/bin/pytest -n 3 --dist loadfile --durations=15
+	PLUMEFORGE_WARM=0 $(VENV)/bin/pytest -n 3 --dist loadfile --no-loadscope-reorder --durations=15
 
 # make screenshots   run the browser tests, which take the dashboard's pictures in
 #                    build/screenshots/ (git-ignored), and copy them into docs/screenshots/

@@ -29,8 +29,10 @@ def pytest_sessionstart(session: pytest.Session) -> None:
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Files with a long (``slow``) test first, in their collected order, then the others:
-    xdist's ``--dist loadfile`` hands out files in this order, and a long file handed out
-    last is the whole suite waiting on one worker."""
+    xdist's ``--dist loadfile --no-loadscope-reorder`` (make test) hands out files in this
+    order, and a long file handed out last is the whole suite waiting on one worker. (Its
+    default re-sorts files by their number of tests, which put the long files, with few
+    tests each, last: pytest took 609 s on a fresh clone that way, 509 s this way.)"""
     slow = {item.path for item in items if item.get_closest_marker("slow")}
     items.sort(key=lambda item: item.path not in slow)  # stable: each file's order kept
 

@@ -57,6 +57,7 @@ def _bench(db: str) -> dict[str, Any]:
     return out
 
 
+@pytest.mark.slow
 def test_a_short_load_counts_requests_events_and_no_error(tmp_path: Path) -> None:
     """On SQLite (the PostgreSQL store passes the same contract and a whole `up` run:
     tests/services/test_store_contract.py, test_postgres_up.py; `bench api

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
 import sqlalchemy as sa
 
 from tests.api.inprocess import inprocess_stack
@@ -45,6 +46,7 @@ def _run(c: Any) -> dict[str, Any]:
                            validation["durations_s"])}
 
 
+@pytest.mark.slow
 def test_a_whole_up_run_on_postgresql_equals_the_same_run_on_sqlite(
         tmp_path: Path, postgres_url: str) -> None:
     pg_url = _database(postgres_url, "plumeforge_up")

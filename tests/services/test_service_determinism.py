@@ -16,6 +16,7 @@ from tests.services.procs import (
 )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_up_equals_in_process(tmp_path: Path, workers: int) -> None:
     exp = write_experiment(tmp_path)

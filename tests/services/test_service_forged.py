@@ -6,6 +6,7 @@ import sqlite3
 import time
 from pathlib import Path
 
+import pytest
 import zenoh
 
 from common.wire import (
@@ -47,6 +48,7 @@ def _send(session: zenoh.Session, key: str, data: bytes) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 def test_forged_results_are_dropped_and_the_run_is_unchanged(tmp_path: Path) -> None:
     exp = write_experiment(tmp_path, name="forged", population=200, generations=5,
                            evaluations=6)
