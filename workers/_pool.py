@@ -9,7 +9,7 @@ import signal
 import time
 from typing import Any
 
-from workers._worker import Worker, batch_scheduling, worker_main
+from workers._worker import Worker, lower_priority, worker_main
 
 __all__ = ["run_workers", "start_worker_processes"]
 
@@ -40,9 +40,7 @@ def run_workers(connect: str, processes: int, prefix: str = "plumeforge",
                 nice: int = 5) -> int:
     """Run the processes until they exit; SIGTERM/SIGINT are passed on to them. With `nice`
     > 0 they run that much nicer, as batch work: the machine's own programs go first."""
-    if nice:  # this process too, so that what it starts inherits both from the start
-        os.nice(nice)
-        batch_scheduling()
+    lower_priority(nice)  # this process too: what it starts inherits both from the start
     procs = start_worker_processes(connect, processes, prefix, log_level, zenoh_config,
                                    batch=nice > 0)
 

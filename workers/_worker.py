@@ -302,6 +302,14 @@ def warm_up() -> None:
     evaluate_payload(exp.model_dump_json(), 0, 0, engine.ask(engine.init())[0])
 
 
+def lower_priority(nice: int) -> None:
+    """`nice` steps nicer, as batch work (:func:`batch_scheduling`); 0 changes neither. Call
+    it before starting threads or processes: they inherit both."""
+    if nice:
+        os.nice(nice)
+        batch_scheduling()
+
+
 def worker_main(connect: str, prefix: str = "plumeforge", processes: int = 1,
                 warm: bool = True, log_level: str = "INFO",
                 zenoh_config: str | None = None, worker: type[Worker] = Worker,

@@ -204,7 +204,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             ZenohTransport,
         )
         from services.store import open_store
-        from workers import batch_scheduling, start_worker_processes
+        from workers import lower_priority, start_worker_processes
 
         logging.basicConfig(level=log_level,
                             format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -221,9 +221,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             own = ApiProcess(db, rpc, settings, "debug" if log_level == "DEBUG" else "warning")
         # from here on (every thread of this process, the local workers) the evolution is
         # batch work, below the API's process: a busy machine answers requests first
-        if nice:
-            os.nice(nice)
-            batch_scheduling()
+        lower_priority(nice)
         try:
             store = open_store(db)
             transport = ZenohTransport(Keys(prefix), listen=None if router else zenoh_endpoint,

@@ -189,3 +189,15 @@ def test_the_api_process_writes_through_the_coordinators_store() -> None:
         assert coordinators.list_runs() == [] and len(local.list_runs()) == 1
     finally:
         server.close()
+
+
+def test_every_store_method_is_a_read_or_a_write_the_coordinator_does() -> None:
+    """A Store method added later is classified, or this fails: a write left out of
+    STORE_WRITES would run in the API's process, a second writer of the database."""
+    from services.coordinator import STORE_WRITES
+    from services.store import Store
+
+    methods = set(Store.__abstractmethods__)
+    reads = {m for m in methods if m.startswith(("get_", "list_")) or m == "campaign_of_run"}
+    assert {"get_run", "list_runs", "list_validations"} <= reads
+    assert methods - reads == STORE_WRITES
