@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, cast
 
@@ -90,21 +90,18 @@ _JOBS = cast(Table, JobRow.__table__)
 _TRAJECTORIES = cast(Table, TrajectoryRow.__table__)
 
 
-def _on_conflict_update(insert_of: Any) -> Callable[[Table], Any]:
+# the dialects with an upsert; any other URL takes the portable path
+_UPSERTS: dict[str, Any] = {"sqlite": sqlite_insert, "postgresql": postgresql_insert}
+
+
+def _on_conflict_update(insert_of: Any, table: Table) -> Any:
     """`INSERT ... ON CONFLICT (primary key) DO UPDATE SET every other column`, in the
     dialect's own words: one statement where the portable upsert takes a look-up, an UPDATE
     and an INSERT (on PostgreSQL each a round trip to the server)."""
-    def upsert(table: Table) -> Any:
-        stmt = insert_of(table)
-        key = [c.name for c in table.primary_key.columns]
-        return stmt.on_conflict_do_update(index_elements=key, set_={
-            c.name: stmt.excluded[c.name] for c in table.columns if c.name not in key})
-    return upsert
-
-
-# the dialects with an upsert; any other URL takes the portable path
-_UPSERTS = {"sqlite": _on_conflict_update(sqlite_insert),
-            "postgresql": _on_conflict_update(postgresql_insert)}
+    stmt = insert_of(table)
+    key = [c.name for c in table.primary_key.columns]
+    return stmt.on_conflict_do_update(index_elements=key, set_={
+        c.name: stmt.excluded[c.name] for c in table.columns if c.name not in key})
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
@@ -135,8 +132,9 @@ class SQLAlchemyStore(Store):
         self._readers = sessionmaker(self._engine.execution_options(
             isolation_level="AUTOCOMMIT"), expire_on_commit=False)
         self._write_lock = threading.Lock()
-        upsert = _UPSERTS.get(self._engine.dialect.name) if native_upsert else None
-        self._upsert = None if upsert is None else {t: upsert(t) for t in (_JOBS, _TRAJECTORIES)}
+        insert_of = _UPSERTS.get(self._engine.dialect.name) if native_upsert else None
+        self._upsert = None if insert_of is None else {
+            t: _on_conflict_update(insert_of, t) for t in (_JOBS, _TRAJECTORIES)}
 
     @property
     def engine(self) -> Engine:
