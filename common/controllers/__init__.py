@@ -17,9 +17,11 @@ from common.controllers._evaluation import (
     Scenario,
     ValidationResult,
     evaluate,
+    outcome_error,
     validate,
     wilson_interval,
 )
+from common.controllers._fitness import fitness_of_terms
 from common.controllers._library import (
     PRIMITIVE_SETS,
     controller_names,
@@ -46,9 +48,11 @@ __all__ = [
     "controller_names",
     "controllers_dir",
     "evaluate",
+    "fitness_of_terms",
     "infotaxis_controller",
     "load_controller",
     "load_named_controller",
+    "outcome_error",
     "parse_controller",
     "primitives_of",
     "run_episode",

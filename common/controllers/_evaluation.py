@@ -38,6 +38,7 @@ __all__ = [
     "Scenario",
     "ValidationResult",
     "evaluate",
+    "outcome_error",
     "validate",
 ]
 
@@ -105,6 +106,34 @@ def evaluate(ctl: CompiledController, scenario: Scenario, run_seed: int, generat
         metrics.append(_scored(res, scenario, "all"))
         values.append(metrics[-1]["fitness"])
     return EvaluationOutcome(float(np.mean(values)), metrics)
+
+
+def outcome_error(scenario: Scenario, fitness: float, metrics: list[dict[str, float]]) -> str:
+    """Why (`fitness`, `metrics`) cannot be what :func:`evaluate` gives on `scenario` ("" if
+    it can): one metric row per evaluation, each with exactly the keys :func:`_scored`
+    writes, its fitness that of its own terms, and `fitness` their mean, all recomputed
+    with the operations `evaluate` uses, so an honest result matches bit for bit.
+
+    A worker that changes a fitness without changing the metrics it comes from is
+    caught by this on every result (services/coordinator/_verify.py).
+    """
+    if len(metrics) != scenario.evaluations:
+        return f"{len(metrics)} metric rows for {scenario.evaluations} evaluations"
+    for e, row in enumerate(metrics):
+        if row.keys() != _METRIC_KEYS:
+            return f"metric row {e} has keys {sorted(row)[:8]}, not {sorted(_METRIC_KEYS)}"
+        of_terms = fitness_of_terms(row, scenario.fitness)
+        if row["fitness"] != of_terms:
+            return (f"evaluation {e}: fitness {row['fitness']!r} is not {scenario.fitness} "
+                    f"of its terms ({of_terms!r})")
+    mean = float(np.mean([row["fitness"] for row in metrics]))
+    if fitness != mean:
+        return f"fitness {fitness!r} is not the mean of its evaluations' ({mean!r})"
+    return ""
+
+
+_METRIC_KEYS = frozenset({"fitness", "success", "time_s", "distance_m", "d_over_D", "t_over_T",
+                          "tp_over_t", "u", "l"})
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float | None, float | None]:

@@ -43,6 +43,7 @@ from common.controllers import (
     compile_controller,
     evaluate,
     infotaxis_controller,
+    outcome_error,
     parse_controller,
     write_controller,
 )
@@ -204,6 +205,12 @@ class Method(ABC):
         """Fitness and per-evaluation metrics of individual `index` of `generation`."""
         return evaluate(self.controller(payload), self.scenario, self.exp.seed, generation,
                         index)
+
+    def outcome_error(self, fitness: float, metrics: list[dict[str, float]]) -> str:
+        """Why a handed-in (fitness, metrics) cannot be an evaluation of this method ("" when
+        it can): the fitness recomputed from the metrics, bit for bit
+        (common.controllers.outcome_error). Every result is checked so, in the coordinator."""
+        return outcome_error(self.scenario, fitness, metrics)
 
     def cache_key(self, payload: Payload) -> str | None:
         """Equal for two individuals whose evaluations in this run are equal (the
@@ -454,6 +461,12 @@ class DetectionMapGAMethod(InfotaxisGAMethod):
                                    self.exp.seed % self.scenario.instance_pool)
         rmse = idb_rmse(plume_model_of(self.exp, self.genes(payload)), instance)
         return EvaluationOutcome(rmse, [{"fitness": rmse, "rmse": rmse}])
+
+    def outcome_error(self, fitness: float, metrics: list[dict[str, float]]) -> str:
+        """One row, {"fitness": f, "rmse": f}, with f the fitness."""
+        if metrics != [{"fitness": fitness, "rmse": fitness}]:
+            return f"metrics are not the one row {{fitness, rmse}}, both {fitness!r}"
+        return ""
 
     def cache_key(self, payload: Payload) -> str | None:
         """The genes (unless the cache is off): an RMSE on the run's instance involves no

@@ -11,6 +11,8 @@ from common.wire._keys import (
 from common.wire._link import Link, Reply
 from common.wire._messages import (
     MAX_MESSAGE_BYTES,
+    MAX_METRIC_KEYS,
+    MAX_METRIC_ROWS,
     PROTOCOL,
     Hello,
     ItemResult,
@@ -25,6 +27,8 @@ from common.wire._messages import (
 __all__ = [
     "DEFAULT_ENDPOINT",
     "MAX_MESSAGE_BYTES",
+    "MAX_METRIC_KEYS",
+    "MAX_METRIC_ROWS",
     "PROTOCOL",
     "Hello",
     "ItemResult",

@@ -9,10 +9,19 @@ from __future__ import annotations
 
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StringConstraints,
+    ValidationError,
+    model_validator,
+)
 
 __all__ = [
     "MAX_MESSAGE_BYTES",
+    "MAX_METRIC_KEYS",
+    "MAX_METRIC_ROWS",
     "PROTOCOL",
     "Hello",
     "ItemResult",
@@ -28,6 +37,10 @@ PROTOCOL = 3  # 2: a job's ticket, which its result must carry; 3: no `noop` fla
 MAX_MESSAGE_BYTES = 16 * 1024 * 1024
 _ID = r"^[A-Za-z0-9_.:-]{1,128}$"
 _TICKET = r"^[0-9a-f]{32}$"
+
+MAX_METRIC_ROWS = 128  # an experiment has at most 100 evaluations (ExperimentConfig)
+MAX_METRIC_KEYS = 32  # an evaluation's figures: 9 today
+MetricName = Annotated[str, StringConstraints(max_length=32)]
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -66,7 +79,10 @@ class ItemResult(_Message):
     # JSON may spell NaN and ±Infinity; the coordinator refuses them (and any fitness
     # outside the fitness function's range) when it checks the result against its job
     fitness: float
-    metrics: Annotated[list[dict[str, float]], Field(max_length=1024)] = []
+    # one row per evaluation, each a few named figures: bounded here, so that junk keys
+    # never reach the store; the coordinator checks the exact keys (Method.outcome_error)
+    metrics: Annotated[list[Annotated[dict[MetricName, float], Field(max_length=MAX_METRIC_KEYS)]],
+                       Field(max_length=MAX_METRIC_ROWS)] = []
 
 
 class ResultMessage(_Message):

@@ -173,6 +173,14 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         verify_new_best: Annotated[bool, typer.Option(
             "--verify-new-best/--no-verify-new-best",
             help="evaluate again every result that would be a run's new best")] = True,
+        verify_probation: Annotated[int, typer.Option(
+            "--verify-probation", min=0, max=1_000_000,
+            help="a worker's first results, every one evaluated again")] = 20,
+        verify_seed: Annotated[int | None, typer.Option(
+            "--verify-seed", min=0, max=2**63 - 1,
+            help="key of the sampling of checked results, for a reproducible audit or test "
+                 "(anyone who knows it can tell which results are checked)",
+            show_default="a secret drawn at start")] = None,
         worker_grace: Annotated[float, typer.Option(
             "--worker-grace", min=0.0, max=3600.0,
             help="seconds an unreachable worker keeps its jobs before it counts as gone (a "
@@ -232,7 +240,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                 rpc.remove()  # type: ignore[union-attr]
             raise
         coordinator = Coordinator(store, transport, max_attempts=max_attempts,
-                                  verify=VerifyPolicy(verify_fraction, verify_new_best),
+                                  verify=VerifyPolicy(verify_fraction, verify_new_best,
+                                                      verify_probation, verify_seed),
                                   grace_s=worker_grace)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]

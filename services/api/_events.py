@@ -13,7 +13,8 @@ Wire format (text/event-stream), one event::
     event: generation
     data: {"run_id": "…", "generation": 2, "best_fitness": 0.41, …, "emitted_at": 1.7e9}
 
-Kinds: run_status, generation, worker_joined, worker_left, worker_quarantined (a worker
+Kinds: run_status, generation, run_rewound (a run taken back to before a generation: its
+later generations are gone), worker_joined, worker_left, worker_quarantined (a worker
 caught handing in a wrong result), campaign_trial, campaign_status. A comment line
 ``: keep-alive`` is sent every 15 s of silence.
 """
@@ -35,7 +36,7 @@ from services.coordinator import CoordinatorApi
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
-STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left",
+STREAMED_KINDS = ("run_status", "generation", "run_rewound", "worker_joined", "worker_left",
                   "worker_quarantined", "campaign_trial", "campaign_status")
 Event = tuple[str | None, str]  # the run it is of (None: any), its SSE text
 FLUSH_S = 0.05  # events are sent in batches at most this often

@@ -62,7 +62,8 @@ class Coordinator:
         # liveliness token is up too (bounded: any client can poll under fresh ids)
         self._hellos: collections.OrderedDict[str, Hello] = collections.OrderedDict()
         self._subscribers: list[queue.Queue[tuple[str, dict[str, Any]]]] = []
-        self.dispatcher = Dispatcher(on_event=self._event, max_attempts=max_attempts)
+        self.dispatcher = Dispatcher(on_event=self._event, max_attempts=max_attempts,
+                                     on_contradiction=self.quarantine)
         self.verifier = Verifier(verify or VerifyPolicy(), on_mismatch=self.quarantine)
         self.sizing = JobSizing(self.worker_processes)
         self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
@@ -237,14 +238,15 @@ class Coordinator:
         self._event("worker_left", {"worker_id": worker_id})
 
     def quarantine(self, worker_id: str, why: str) -> None:
-        """A worker handed in a wrong result: it gets no job again, and every result it
-        handed in for a generation still open is evaluated again by the others."""
-        first = self.dispatcher.quarantine(worker_id, why)
+        """A worker handed in a wrong result: it gets no job again, and none of its
+        unchecked results stays in a run (RunLoop.forget_worker: evaluated again, or the
+        run taken back to before them)."""
+        if not self.dispatcher.quarantine(worker_id, why):
+            return  # caught before: its results were forgotten then
         with self._lock:
             loops = list(self._loops.values())
         again = sum(loop.forget_worker(worker_id) for loop in loops)
-        if first:
-            log.warning("worker %s quarantined: %s", worker_id, why)
+        log.warning("worker %s quarantined: %s", worker_id, why)
         self._event("worker_quarantined", {"worker_id": worker_id, "why": why,
                                            "evaluated_again": again})
 

@@ -10,7 +10,9 @@ Rules (docs/service.md):
 - jobs go only to pollers whose liveliness token is up; a poll from any
   other id is held until its hold expires and answered empty;
 - a result whose content is wrong (indices, a fitness outside the job's
-  range) is refused, and the job is queued again at once;
+  range) is refused, and the job is queued again at once; one that contradicts
+  itself (a fitness that is not what its own metrics give: `Job.outcome_error`)
+  is refused too, and its worker quarantined: no honest worker hands one in;
 - a job taken by a worker has a lease deadline; past it, or when the
   worker's liveliness token disappears, the job is queued again under a new
   attempt; after `max_attempts` attempts (a release does not count) the job
@@ -53,6 +55,9 @@ class Job:
     # every fitness of an accepted result lies in [low, high] (the fitness function's range)
     fitness_range: tuple[float, float] = (-math.inf, math.inf)
     on_failed: Callable[[Job, str], None] | None = None  # called once if the job fails
+    # why a result's (fitness, metrics) cannot be an evaluation ("" when it can):
+    # Method.outcome_error, checked on every result
+    outcome_error: Callable[[float, list[dict[str, float]]], str] | None = None
     worker_id: str | None = None
     deadline: float = 0.0
     done: bool = False
@@ -129,7 +134,10 @@ class Dispatcher:
     """Pending jobs, held polls, in-flight jobs with leases and attempts."""
 
     def __init__(self, on_event: Callable[[str, dict[str, Any]], None] | None = None,
-                 max_attempts: int = 5) -> None:
+                 max_attempts: int = 5,
+                 on_contradiction: Callable[[str, str], None] | None = None) -> None:
+        """`on_contradiction(worker_id, why)`: a worker handed in a result that contradicts
+        itself (the coordinator quarantines it)."""
         if max_attempts < 1:
             raise ValueError(f"max_attempts must be >= 1, got {max_attempts}")
         self._lock = threading.RLock()
@@ -141,6 +149,7 @@ class Dispatcher:
         self._quarantined: dict[str, dict[str, Any]] = {}  # worker id -> when and why
         self._failed: list[tuple[Job, str]] = []  # failed jobs, told outside the lock
         self._on_event = on_event or (lambda kind, data: None)
+        self.on_contradiction = on_contradiction or (lambda worker_id, why: None)
         self.max_attempts = max_attempts
         self.rejected = collections.Counter[str]()
 
@@ -295,7 +304,8 @@ class Dispatcher:
     def result(self, message: ResultMessage) -> str:
         """Apply a decoded result; returns "ok", "ignored: why" (not this attempt's holder:
         nothing changes) or "rejected: why" (the holder's result is wrong: the job is
-        queued again)."""
+        queued again; one that contradicts itself also quarantines its worker)."""
+        wrong, contradiction = "", False
         try:
             with self._lock:
                 job, why = self._holder_check(message)
@@ -306,16 +316,21 @@ class Dispatcher:
                                   counts=message.error is not None)
                     self._match()
                     return "ok"
-                wrong = _content_error(job, message)
+                wrong, contradiction = _content_error(job, message)
                 if wrong:
                     self._requeue(job, f"refused result: {wrong}")
                     self._match()
-                    return self._reject("rejected", wrong, message)
-                job.done = True
-                self._in_flight.pop(job.job_id, None)
-                self._jobs.pop(job.job_id, None)
+                    verdict = self._reject("rejected", wrong, message)
+                else:
+                    job.done = True
+                    self._in_flight.pop(job.job_id, None)
+                    self._jobs.pop(job.job_id, None)
         finally:
             self._tell_failures()
+        if wrong:  # outside the lock: quarantining takes it again, and the run loops'
+            if contradiction:
+                self.on_contradiction(message.worker_id, wrong)
+            return verdict
         job.on_done(job, message)  # outside the lock: the run loop may submit more jobs
         self._on_event("job_done", {"job_id": job.job_id, "worker_id": message.worker_id,
                                     "evaluations": len(message.results),
@@ -354,19 +369,26 @@ class Dispatcher:
                     "quarantined": {k: dict(v) for k, v in self._quarantined.items()}}
 
 
-def _content_error(job: Job, message: ResultMessage) -> str:
-    """Why the holder's result cannot be accepted ("" when it can)."""
+def _content_error(job: Job, message: ResultMessage) -> tuple[str, bool]:
+    """Why the holder's result cannot be accepted ("" when it can), and whether it
+    contradicts itself (a fitness its own metrics do not give: proof of a lie or a bug)."""
     expected = {item.index for item in job.message.items}
     got = [r.index for r in message.results]
     if sorted(got) != sorted(expected) or len(set(got)) != len(got):
-        return "results do not match the job"
+        return "results do not match the job", False
     low, high = job.fitness_range
     bad = [r for r in message.results if not (math.isfinite(r.fitness)
                                               and low <= r.fitness <= high)]
     if bad:
         return (f"fitness {bad[0].fitness!r} of individual {bad[0].index} is outside "
-                f"[{low}, {high}]")
+                f"[{low}, {high}]"), False
     for r in message.results:
         if not all(math.isfinite(v) for row in r.metrics for v in row.values()):
-            return f"a metric of individual {r.index} is not finite"
-    return ""
+            return f"a metric of individual {r.index} is not finite", False
+    if job.outcome_error is not None:
+        for r in message.results:
+            why = job.outcome_error(r.fitness, r.metrics)
+            if why:
+                return (f"individual {r.index} of generation {job.message.generation}: "
+                        f"{why}"), True
+    return "", False

@@ -32,7 +32,7 @@ COORDINATOR_CALLS = frozenset({"submit", "pause", "resume", "cancel", "busy", "s
 # the store's writes: remote_store sends them to the coordinator's store, so one process
 # writes (SQLite: no write transaction of another process to lock against)
 STORE_WRITES = frozenset({"create_run", "set_run_status", "set_run_tags", "delete_run",
-                          "commit_generation", "add_trajectories", "add_validation",
+                          "commit_generation", "rewind_run", "add_trajectories", "add_validation",
                           "put_requested_validation", "create_campaign", "set_campaign_status",
                           "add_campaign_run", "delete_campaign", "upsert_jobs",
                           "drop_unfinished_jobs", "upsert_worker"})

@@ -88,6 +88,7 @@ class _Collector:
         self.results: dict[int, ItemResult] = {}
         self.workers: dict[int, str] = {}  # index -> the worker whose result it is
         self.checking: dict[int, tuple[ItemResult, str]] = {}  # awaiting the verifier
+        self.verified: set[int] = set()  # indices whose result the verifier checked
         self.failure = ""  # why a job failed for good
         self.cond = threading.Condition()
         self.verifier = verifier
@@ -98,23 +99,30 @@ class _Collector:
     def add(self, job: Job, message: ResultMessage) -> None:
         to_check: list[tuple[JobItem, ItemResult]] = []
         payloads = {it.index: it for it in job.message.items}
+        m, worker_id = job.message, message.worker_id
         with self.cond:
             for item in message.results:
                 if item.index in self.results or item.index in self.checking:
                     continue
                 new_best = item.fitness < self.best
                 self.best = min(self.best, item.fitness)
-                if self.verifier is not None and self.verifier.wanted(new_best):
-                    self.checking[item.index] = (item, message.worker_id)
+                if self.verifier is not None and self.verifier.wanted(
+                        worker_id, m.run_id, m.generation, item.index, new_best):
+                    self.checking[item.index] = (item, worker_id)
                     to_check.append((payloads[item.index], item))
                 else:
                     self.results[item.index] = item
-                    self.workers[item.index] = message.worker_id
+                    self.workers[item.index] = worker_id
             self.cond.notify_all()
         for payload, item in to_check:
             assert self.verifier is not None
-            self.verifier.check(job.message.experiment, job.message.generation, payload, item,
-                                message.worker_id, self._checked(item, message.worker_id))
+            self.verifier.check(m.experiment, m.generation, payload, item, worker_id,
+                                self._checked(item, worker_id))
+
+    def unverified(self) -> set[str]:
+        """The workers with a result in this generation that was taken unchecked."""
+        with self.cond:
+            return {w for i, w in self.workers.items() if i not in self.verified}
 
     def _checked(self, item: ItemResult, worker_id: str) -> Callable[[bool], None]:
         def done(ok: bool) -> None:
@@ -125,6 +133,7 @@ class _Collector:
                 if ok:
                     self.results[item.index] = item
                     self.workers[item.index] = worker_id
+                    self.verified.add(item.index)
                 self.cond.notify_all()
         return done
 
@@ -140,6 +149,7 @@ class _Collector:
                 self.results.pop(i, None)
                 self.workers.pop(i, None)
                 self.checking.pop(i, None)
+                self.verified.discard(i)
             self.best = min([self.best_before, *(r.fitness for r in self.results.values())])
             self.cond.notify_all()
             return gone
@@ -207,6 +217,10 @@ class RunLoop(threading.Thread):
         self._batch_lock = threading.Lock()  # the batch's jobs: the loop and forget_worker
         self.verifier = verifier
         self._best = math.inf  # the run's best fitness told so far
+        # worker id -> the first generation told with a result of it taken unchecked: where
+        # the run goes back to if that worker is caught lying (_rewind)
+        self._unverified_since: dict[str, int] = {}
+        self._rewind_to: int | None = None  # asked for by forget_worker, done by run()
         self._writer: ThreadPoolExecutor
         self._method: Method  # built by the run's own thread (run())
         self._exp_json = exp.model_dump_json()
@@ -226,7 +240,12 @@ class RunLoop(threading.Thread):
     def run(self) -> None:
         try:
             self._drop_unfinished_jobs()  # a crashed or paused generation's, redone now
-            self._run()
+            while True:
+                self._run()
+                target = self._take_rewind()
+                if target is None:
+                    break
+                self._rewind(target)  # then on from there (or stopped: a cancel came too)
         except Exception as exc:
             log.exception("run %s failed", self.run_id)
             self.store.set_run_status(self.run_id, "failed", f"{type(exc).__name__}: {exc}")
@@ -273,6 +292,7 @@ class RunLoop(threading.Thread):
                     results = self._collect(batch)
                     if results is None:  # stopped while evaluating: nothing of it is kept
                         break
+                    self._told(batch)
                     fitness = np.array([results[i].fitness for i in range(len(batch.payloads))])
                     state = engine.tell(state, fitness)
                     self._best = min(self._best, float(np.nanmin(fitness, initial=math.inf)))
@@ -291,7 +311,8 @@ class RunLoop(threading.Thread):
             if pending is not None:
                 pending.result()
         if generation < self.exp.generations:
-            self._stopped()
+            if self.stop_reason != "rewind":
+                self._stopped()
             return
         self._finish(engine, state)
 
@@ -307,10 +328,20 @@ class RunLoop(threading.Thread):
         return batch
 
     def forget_worker(self, worker_id: str) -> int:
-        """Evaluate again, elsewhere, every result `worker_id` handed in for the open
-        generation (it was caught lying: services/coordinator/_verify.py); how many."""
+        """`worker_id` was caught lying (services/coordinator/_verify.py): none of its
+        unchecked results may stay in the run. When the open generation holds them all,
+        they are evaluated again, elsewhere (how many is returned); when a generation
+        already told does, the run goes back to the first such generation (a rewind,
+        done by the run's thread: 0 is returned)."""
         with self._batch_lock:
             batch = self._batch
+            since = self._unverified_since.get(worker_id)
+            if (since is None and batch is not None and batch.collector.closed
+                    and worker_id in batch.collector.unverified()):
+                since = batch.generation  # complete, and being told
+            if since is not None:
+                self._ask_rewind(since, worker_id)
+                return 0
             if batch is None or self.stop_event.is_set():
                 return 0
             indices = batch.collector.drop_worker(worker_id)
@@ -323,6 +354,57 @@ class RunLoop(threading.Thread):
         log.warning("run %s: %d result(s) of worker %s in generation %d evaluated again",
                     self.run_id, len(indices), worker_id, batch.generation)
         return len(indices)
+
+    def _told(self, batch: _Batch) -> None:
+        """Remember which workers' unchecked results generation `batch` tells."""
+        with self._batch_lock:
+            for worker_id in batch.collector.unverified():
+                self._unverified_since.setdefault(worker_id, batch.generation)
+
+    def _ask_rewind(self, generation: int, worker_id: str) -> None:
+        """Stop the loop so that run() takes the run back to `generation` (batch lock held)."""
+        first = self._rewind_to is None
+        self._rewind_to = generation if first else min(generation, self._rewind_to or 0)
+        log.warning("run %s: worker %s, caught lying, has unchecked results from generation "
+                    "%d on: the run goes back to it", self.run_id, worker_id, generation)
+        if not self.stop_event.is_set():  # a cancel, pause or shutdown keeps its reason
+            self.stop_reason = "rewind"
+            self.stop_event.set()
+        if self._collector is not None:
+            self._collector.wake()
+
+    def _take_rewind(self) -> int | None:
+        """The generation to go back to, if one was asked for; clears a rewind's stop."""
+        with self._batch_lock:
+            target, self._rewind_to = self._rewind_to, None
+            self._batch = self._collector = None
+            if target is not None and self.stop_reason == "rewind":
+                self.stop_event.clear()
+                self.stop_reason = ""
+            return target
+
+    def _rewind(self, generation: int) -> None:
+        """Take the stored run back to before `generation`: the engine's state rebuilt by
+        telling the stored fitness of generations 0..generation−1 again (ask and tell
+        are deterministic), the generations from `generation` on deleted. The loop then
+        goes on from there as a resumed run does, and ends as an honest run would."""
+        engine = self._method
+        state = engine.init()
+        for g in range(generation):
+            payloads = engine.ask(state)
+            stored = self.store.list_individuals(self.run_id, g)
+            if [i.payload for i in stored] != payloads:
+                raise RuntimeError(f"generation {g} of run {self.run_id} does not replay: "
+                                   "its stored individuals are not the engine's")
+            state = engine.tell(state, np.array([i.fitness for i in stored]))
+        dropped = self.store.rewind_run(self.run_id, generation, engine.dumps(state))
+        with self._batch_lock:
+            self._unverified_since = {w: g for w, g in self._unverified_since.items()
+                                      if g < generation}
+        log.warning("run %s went back to generation %d (%d generation(s) discarded)",
+                    self.run_id, generation, dropped)
+        self.on_event("run_rewound", {"run_id": self.run_id, "generation": generation,
+                                      "discarded": dropped})
 
     def _jobs(self, payloads: list[dict[str, Any]], generation: int, t0: float) -> _Batch:
         plan = self._cache.plan(payloads)  # what the evaluation cache does not answer
@@ -347,7 +429,7 @@ class RunLoop(threading.Thread):
                                  f"{uuid.uuid4().hex[:6]}", attempt=1, run_id=self.run_id,
                                  generation=generation, experiment=self._exp_json, items=items)
             jobs.append(Job(message, collector.add, self.lease_s, self._method.fitness_range(),
-                            collector.fail))
+                            collector.fail, outcome_error=self._method.outcome_error))
         return jobs
 
     def _collect(self, batch: _Batch) -> dict[int, ItemResult] | None:

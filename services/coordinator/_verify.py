@@ -24,8 +24,9 @@ one evaluator no worker controls, and it needs no second worker to be live (docs
 
 from __future__ import annotations
 
+import collections
+import hmac
 import logging
-import random
 import secrets
 import threading
 from collections.abc import Callable
@@ -42,15 +43,19 @@ log = logging.getLogger("plumeforge.verify")
 
 @dataclass(frozen=True)
 class VerifyPolicy:
-    """Which results are evaluated again (``up --verify-fraction``, ``--no-verify-new-best``)."""
+    """Which results are evaluated again (``up --verify-fraction``, ``--verify-probation``,
+    ``--no-verify-new-best``)."""
 
     fraction: float = 0.02  # of the results that are not a new best
     new_best: bool = True  # every result better than the run's best so far
-    seed: int | None = None  # of the sampling (None: from the OS; tests fix it)
+    probation: int = 20  # a worker's first results, all checked
+    seed: int | None = None  # of the sampling (None: a secret from the OS; tests fix it)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.fraction <= 1.0:
             raise ValueError(f"verify fraction must be in [0, 1], got {self.fraction}")
+        if self.probation < 0:
+            raise ValueError(f"verify probation must be >= 0, got {self.probation}")
 
 
 def same_result(a: ItemResult, b: ItemResult) -> bool:
@@ -70,20 +75,34 @@ class Verifier:
                  threads: int = 1) -> None:
         self.policy = policy
         self.on_mismatch = on_mismatch
-        self._rng = random.Random(secrets.randbits(64) if policy.seed is None else policy.seed)
+        self._key = (secrets.token_bytes(32) if policy.seed is None
+                     else policy.seed.to_bytes(32, "big", signed=False))
         self._lock = threading.Lock()
         self._pool = ThreadPoolExecutor(threads, thread_name_prefix="verify")
+        self._seen: collections.Counter[str] = collections.Counter()  # results, by worker
         self.checked = 0
         self.mismatches = 0
 
-    def wanted(self, new_best: bool) -> bool:
-        """Whether to check a result (`new_best`: it beats the run's best so far)."""
+    def wanted(self, worker_id: str, run_id: str, generation: int, index: int,
+               new_best: bool) -> bool:
+        """Whether to check `worker_id`'s result for individual `index` of `generation` of
+        `run_id` (`new_best`: it beats the run's best so far).
+
+        Checked: a worker's first ``probation`` results, every new best, and a result
+        whose keyed hash of (run, generation, index) falls below ``fraction``: a secret
+        key, so no worker can tell which results will be checked, and a function of the
+        individual, not of arrival order, so an attempt evaluated again is sampled alike.
+        """
+        with self._lock:
+            self._seen[worker_id] += 1
+            if self._seen[worker_id] <= self.policy.probation:
+                return True
         if new_best and self.policy.new_best:
             return True
         if self.policy.fraction <= 0.0:
             return False
-        with self._lock:
-            return self._rng.random() < self.policy.fraction
+        digest = hmac.digest(self._key, f"{run_id}:{generation}:{index}".encode(), "sha256")
+        return int.from_bytes(digest[:8], "big") < self.policy.fraction * 2.0**64
 
     def check(self, experiment: str, generation: int, item: JobItem, got: ItemResult,
               worker_id: str, done: Callable[[bool], None]) -> None:

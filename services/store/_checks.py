@@ -26,9 +26,9 @@ from services.store._interface import (
 )
 
 __all__ = ["TAG_PATTERN", "check_campaign_run", "check_campaign_status",
-           "check_generation_batch", "check_jobs", "check_requested", "check_status",
-           "check_tags", "check_trajectories", "last_by_key",
-           "run_best", "run_in_a_campaign", "slot_taken", "wrong_generation"]
+           "check_generation_batch", "check_jobs", "check_requested", "check_rewind",
+           "check_status", "check_tags", "check_trajectories", "last_by_key", "run_best",
+           "run_in_a_campaign", "slot_taken", "wrong_generation"]
 
 K = TypeVar("K")
 V = TypeVar("V")
@@ -127,6 +127,13 @@ def wrong_generation(run_id: str, generation: int, done: int) -> StoreError:
     """The error for a gap or a repeat: generations are committed in order, once."""
     return StoreError(f"run {run_id}: generation {generation} is not the next one "
                       f"({done} committed, next is {done})")
+
+
+def check_rewind(run_id: str, generation: int, done: int) -> None:
+    """A rewind goes back to a generation in 0..done (done: the run's generations_done)."""
+    if not 0 <= generation <= done:
+        raise StoreError(f"run {run_id}: cannot go back to generation {generation} "
+                         f"({done} committed)")
 
 
 def run_best(generation: GenerationRecord) -> float | None:

@@ -230,6 +230,15 @@ class Store(abc.ABC):
         """
 
     @abc.abstractmethod
+    def rewind_run(self, run_id: str, generation: int, engine_state: bytes) -> int:
+        """Take a run back to before `generation`, in one transaction: its generations
+        from `generation` on, with their individuals, trajectories and job rows, deleted;
+        generations_done = `generation`, the engine's state `engine_state` (the state
+        after generation − 1) and best_fitness that of generation − 1. How many
+        generations were deleted. StoreError if the run is unknown or `generation` is
+        not in 0..generations_done. (A worker caught lying: services/coordinator.)"""
+
+    @abc.abstractmethod
     def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
         """Generations with number >= since, in order."""
 

@@ -23,6 +23,7 @@ from services.store._checks import (
     check_generation_batch,
     check_jobs,
     check_requested,
+    check_rewind,
     check_status,
     check_tags,
     check_trajectories,
@@ -190,6 +191,26 @@ class MemoryStore(Store):
             self._runs[g.run_id] = dataclasses.replace(
                 run, generations_done=g.generation + 1, engine_state=bytes(engine_state),
                 best_fitness=run_best(g), updated_at=time.time())
+
+    def rewind_run(self, run_id: str, generation: int, engine_state: bytes) -> int:
+        with self._lock:
+            run = self._run(run_id)
+            check_rewind(run_id, generation, run.generations_done)
+            gens = self._generations.get(run_id, [])
+            kept = [g for g in gens if g.generation < generation]
+            self._generations[run_id] = kept
+            for ikey in [k for k in self._individuals if k[0] == run_id and k[1] >= generation]:
+                del self._individuals[ikey]
+            for tkey in [k for k in self._trajectories
+                         if k[0] == run_id and k[1] >= generation]:
+                del self._trajectories[tkey]
+            for job_id in [j for j, rec in self._jobs.items()
+                           if rec.run_id == run_id and rec.generation >= generation]:
+                del self._jobs[job_id]
+            self._runs[run_id] = dataclasses.replace(
+                run, generations_done=generation, engine_state=bytes(engine_state),
+                best_fitness=run_best(kept[-1]) if kept else None, updated_at=time.time())
+            return len(gens) - len(kept)
 
     def list_generations(self, run_id: str, since: int = 0) -> list[GenerationRecord]:
         with self._lock:

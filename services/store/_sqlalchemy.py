@@ -11,6 +11,7 @@ contention.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Iterator
@@ -41,6 +42,7 @@ from services.store._checks import (
     check_generation_batch,
     check_jobs,
     check_requested,
+    check_rewind,
     check_status,
     check_tags,
     check_trajectories,
@@ -247,6 +249,26 @@ class SQLAlchemyStore(Store):
             self._write_individuals(s, individuals)
             self._write_trajectories(s, trajectories)
             self._write_jobs(s, jobs, known_run=g.run_id)
+
+    def rewind_run(self, run_id: str, generation: int, engine_state: bytes) -> int:
+        with self._write() as s:
+            row = s.get(RunRow, run_id)
+            if row is None:
+                raise StoreError(f"unknown run {run_id}")
+            check_rewind(run_id, generation, row.generations_done)
+            previous = s.scalar(select(GenerationRow.best_fitness).where(
+                GenerationRow.run_id == run_id, GenerationRow.generation == generation - 1))
+            dropped = row.generations_done - generation
+            for table in (IndividualRow, TrajectoryRow, JobRow, GenerationRow):  # children first
+                s.execute(delete(table).where(table.run_id == run_id,
+                                              table.generation >= generation)
+                          .execution_options(synchronize_session=False))
+            best = None if previous is None or math.isnan(previous) else float(previous)
+            s.execute(update(RunRow).where(RunRow.run_id == run_id)
+                      .values(generations_done=generation, engine_state=bytes(engine_state),
+                              best_fitness=best, updated_at=time.time())
+                      .execution_options(synchronize_session=False))
+            return dropped
 
     def _order_error(self, s: Session, g: GenerationRecord) -> StoreError:
         row = s.get(RunRow, g.run_id)

@@ -1,8 +1,10 @@
 """Workers that hold genuine jobs and hand in wrong results, as processes on the real Zenoh
 path (`plumeforge up`, uvicorn, SQLite): each is caught in the generation it lies in, is
 shown quarantined in GET /api/workers, and the run ends with exactly the numbers of an
-undisturbed run. The coordinator's default policy (every new best checked, 2 % of the
-rest) is the one under test."""
+undisturbed run. The coordinator's default policy (every result's fitness recomputed from
+its metrics; a worker's first 20 results, every new best and 2 % of the rest evaluated
+again) is the one under test, and a liar the per-result check cannot see is caught by
+the sample, generations later, and undone (docs/service.md, "Verified results")."""
 
 from __future__ import annotations
 
@@ -66,11 +68,53 @@ def test_dishonest_and_garbage_workers_are_quarantined_and_the_run_is_unchanged(
         assert run["status"] == "finished", up.stderr()
         assert up.best_fitness(run_id) == reference["best_fitness"]
         workers = up.workers()
-        assert workers["verified"]["mismatches"] >= 2 and workers["verified"]["checked"] >= 3
+        # both are caught by the per-result check, before any re-evaluation: the halved
+        # fitness is not the mean of its metrics, the garbage has the wrong metric rows
+        assert "is not the mean of its evaluations" in caught[liar]
+        (garbage,) = set(caught) - {liar}
+        assert "metric rows for 2 evaluations" in caught[garbage]
         trusted = [w["worker_id"] for w in workers["workers"] if w["live"] and not w["quarantined"]]
         assert len(trusted) == 1
         wait_for(lambda: {w["worker_id"]: w["evaluations"] for w in up.workers()["workers"]}[
             trusted[0]] > 0, 30, "the honest worker's evaluations saved")  # every 2 s
+    finally:
+        for p in procs:
+            stop(p)
+        up.close()
+    engine = method_of(load_experiment(path))
+    store = open_store(up.db)
+    try:
+        state = engine.loads(store.get_run(run_id).engine_state or b"")
+    finally:
+        store.close()
+    assert population_sha256(engine, state) == reference["population_sha256"]
+
+
+def test_a_patient_liar_caught_late_leaves_the_run_as_an_honest_run(tmp_path: Path) -> None:
+    """The outside test's liar: 1 % of its results, 3 % better, never a new best, and here
+    with metrics to match, so only the sample can see it. Its lies of generation 1
+    reach a population; the sample (a fixed key, so the test is reproducible) catches one
+    in generation 2, the run goes back to generation 0 (the liar's first unchecked
+    result) and ends with exactly the undisturbed run's population."""
+    path = write_experiment(tmp_path, name="patient", population=60, generations=5,
+                            evaluations=2)
+    reference = local_reference(path)
+    up = Up(tmp_path, "--workers", "0", "--verify-fraction", "0.5", "--verify-probation", "20",
+            "--verify-seed", "1")
+    procs: list[subprocess.Popen[bytes]] = []
+    try:
+        procs.append(_wrong_worker("patient", up.endpoint, tmp_path / "patient"))
+        wait_for(lambda: up.workers()["live_processes"] == 1, 300, "the patient liar")
+        (liar,) = [w["worker_id"] for w in up.workers()["workers"] if w["live"]]
+        run_id = up.submit(load_experiment(path).model_dump(mode="json"))
+        wait_for(lambda: liar in _quarantined(up), 300, "the patient liar quarantined")
+        assert "of generation 2:" in _quarantined(up)[liar]
+        procs.append(spawn("worker", "--connect", up.endpoint, "--processes", "1",
+                           log=tmp_path / "honest"))
+        run = up.wait(run_id)
+        assert run["status"] == "finished", up.stderr()
+        assert "went back to generation 0 (2 generation(s) discarded)" in up.stderr()
+        assert up.best_fitness(run_id) == reference["best_fitness"]
     finally:
         for p in procs:
             stop(p)

@@ -435,6 +435,36 @@ def test_commit_generation_upserts_its_jobs_in_the_same_transaction(store: Store
     assert store.list_jobs("r1", 1)[0].state == "queued"
 
 
+def test_rewind_run_deletes_the_later_generations_and_only_them(store: Store) -> None:
+    store.create_run(rec.run("r1"))
+    store.create_run(rec.run("r2", created_at=101.0))
+    for g in range(4):
+        store.commit_generation(rec.generation("r1", g), rec.individuals("r1", g), rec.state(g),
+                                [rec.trajectory("r1", g)[0]], [_job(f"j{g}", g, "done", 1, "w")])
+    rec.commit(store, "r2", 0)
+    assert store.rewind_run("r1", 2, b"state after 1") == 2
+    run = store.get_run("r1")
+    assert (run.generations_done, run.engine_state, run.best_fitness) == (2, b"state after 1",
+                                                                          9.0)
+    assert [g.generation for g in store.list_generations("r1")] == [0, 1]
+    assert store.list_individuals("r1", 2) == [] and store.list_individuals("r1", 3) == []
+    assert store.list_individuals("r1", 1) == rec.individuals("r1", 1)
+    assert [t.generation for t in store.list_trajectories("r1")] == [0, 1]
+    assert [j.generation for j in store.list_jobs("r1")] == [0, 1]
+    assert store.get_run("r2").generations_done == 1  # another run is untouched
+    # generation 2 is the next one again, and commits as before
+    rec.commit(store, "r1", 2)
+    assert store.get_run("r1").generations_done == 3
+    assert store.rewind_run("r1", 0, b"init") == 3
+    assert store.get_run("r1").best_fitness is None and store.list_generations("r1") == []
+    assert store.rewind_run("r1", 0, b"init") == 0  # to where it is: nothing to delete
+    for bad in (-1, 1):
+        with pytest.raises(StoreError, match="cannot go back to generation"):
+            store.rewind_run("r1", bad, b"x")
+    with pytest.raises(StoreError, match="unknown run"):
+        store.rewind_run("nope", 0, b"x")
+
+
 def test_workers_upsert_and_live_only(store: Store) -> None:
     store.upsert_worker(WorkerRecord("w2", "hostB", 4, 20.0, None, 0, 0.0))
     store.upsert_worker(WorkerRecord("w1", "hostA", 2, 10.0, None, 0, 0.0))

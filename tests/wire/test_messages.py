@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
 
 from common.wire import (
     MAX_MESSAGE_BYTES,
+    MAX_METRIC_KEYS,
     Hello,
     ItemResult,
     JobItem,
@@ -75,3 +77,21 @@ def test_a_poll_carrying_another_workers_result_or_too_many_is_refused() -> None
                                                   b'"results":[' + b",".join([mine] * 65) + b"]")
     with pytest.raises(WireError, match="results"):
         decode(Hello, data)
+
+
+def test_metric_maps_are_bounded_on_the_wire() -> None:
+    """A result's metrics are a few named figures per evaluation: 20,000 junk keys (a
+    1.3 MB result that would be stored with every individual) or a long key never
+    decode."""
+    def result(row: dict[str, float]) -> bytes:  # as a worker of its own making sends it
+        return json.dumps({"job_id": "a", "attempt": 1, "worker_id": "w", "ticket": T,
+                           "results": [{"index": 0, "fitness": 0.5, "metrics": [row]}]}
+                          ).encode()
+
+    decode(ResultMessage, result({f"k{i}": 0.0 for i in range(MAX_METRIC_KEYS)}))
+    with pytest.raises(WireError, match="metrics"):
+        decode(ResultMessage, result({f"junk{i}": float(i) for i in range(20_000)}))
+    with pytest.raises(WireError, match="metrics"):
+        decode(ResultMessage, result({f"k{i}": 0.0 for i in range(MAX_METRIC_KEYS + 1)}))
+    with pytest.raises(WireError, match="metrics"):
+        decode(ResultMessage, result({"x" * 33: 0.0}))

@@ -2,7 +2,7 @@
 // the header's badge, and its events re-dispatched to whoever subscribed.
 const streamBadge = document.getElementById("stream");
 const bus = new EventTarget();
-const KINDS = ["run_status", "generation", "worker_joined", "worker_left",
+const KINDS = ["run_status", "generation", "run_rewound", "worker_joined", "worker_left",
                "worker_quarantined", "campaign_trial", "campaign_status"];
 
 /** Open the stream (the browser re-opens a dropped one by itself). */

@@ -217,6 +217,16 @@ export async function runView(ctx, runId) {
     if (!best || g.best_fitness <= best.fitness) await loadBest();
     await trajectories.load();
   });
+  ctx.on("run_rewound", async (r) => { // a liar's results undone: its generations are gone
+    if (r.run_id !== runId) return;
+    gens.splice(0, gens.length, ...gens.filter((x) => x.generation < r.generation));
+    for (const g of Object.keys(shown)) if (Number(g) >= r.generation) delete shown[g];
+    await refreshRun();
+    drawCharts();
+    renderHead();
+    await loadBest();
+    await trajectories.load();
+  });
   ctx.on("run_status", async (s) => {
     if (s.run_id !== runId) return;
     await refreshRun();
