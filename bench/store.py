@@ -7,7 +7,7 @@ g1_stable_corner's) with the generation's 34 job rows (17 done, the next
 generation's 17 queued) to a fresh SQLite file in WAL mode, the way the
 coordinator does after every tell, and to the in-memory store. The
 `sqlite_apart_*` figures upsert the job rows in a second transaction after
-the generation's, as the coordinator did until session 6, on a second file. With
+the generation's, as the coordinator did until beeb2ec, on a second file. With
 `--postgres-temp` the same commits go to a throwaway local PostgreSQL server too
 (plumeforge.postgres; the `postgresql_*` figures). The last line
 is one JSON object (sqlite_commit_ms_median, sqlite_commit_ms_p90, ...); the
