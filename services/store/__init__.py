@@ -2,10 +2,12 @@
 
 ``open_store("runs.db")`` (SQLite file in WAL mode), ``open_store("postgresql://...")``
 (any SQLAlchemy URL) or ``open_store("memory")``. Only the coordinator process
-opens a store for writing (see docs/service.md, "One writer").
+opens a store for writing (see docs/service.md, "One writer"). :func:`transient` tells
+an operational fault (locked, full, unreachable: wait it out) from any other error.
 """
 
 from services.store._checks import TAG_PATTERN
+from services.store._faults import transient
 from services.store._interface import (
     CAMPAIGN_STATUSES,
     FINISHED_STATUSES,
@@ -66,4 +68,5 @@ __all__ = [
     "WorkerRecord",
     "open_store",
     "store_url",
+    "transient",
 ]

@@ -11,6 +11,8 @@ contention.
 
 from __future__ import annotations
 
+import functools
+import os
 import threading
 import time
 from collections.abc import Iterator
@@ -82,7 +84,8 @@ from services.store._models import (
 
 __all__ = ["SQLAlchemyStore"]
 
-_BUSY_TIMEOUT_MS = 30_000
+BUSY_TIMEOUT_ENV = "PLUMEFORGE_SQLITE_BUSY_TIMEOUT_S"
+_BUSY_TIMEOUT_S = 30.0  # how long a SQLite write waits for another writer's lock
 _NO_STATE = (defer(RunRow.engine_state, raiseload=True),)  # a run read without its blob
 _INDIVIDUALS = cast(Table, IndividualRow.__table__)
 _CHUNK = 500  # ids per IN (...) list, well under every backend's parameter limit
@@ -104,26 +107,41 @@ def _on_conflict_update(insert_of: Any, table: Table) -> Any:
         c.name: stmt.excluded[c.name] for c in table.columns if c.name not in key})
 
 
-def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
-    """WAL (readers never block the writer), NORMAL sync (durable at checkpoints), FKs on."""
+def busy_timeout_s(given: float | None = None) -> float:
+    """The SQLite busy timeout: `given`, else $PLUMEFORGE_SQLITE_BUSY_TIMEOUT_S, else 30 s.
+    Past it, a write finds the database locked (an operational fault the run loop waits
+    out: services/coordinator/_storefaults.py); tests shorten it."""
+    if given is None:
+        given = float(os.environ.get(BUSY_TIMEOUT_ENV, _BUSY_TIMEOUT_S))
+    if not 0 <= given <= 3600:
+        raise ValueError(f"busy timeout {given} s: not within 0..3600")
+    return given
+
+
+def _sqlite_pragmas(busy_ms: int, dbapi_connection: Any, _record: Any) -> None:
+    """WAL (readers never block the writer), NORMAL sync (durable at checkpoints), FKs on,
+    and how long a write waits for another writer's lock."""
     cur = dbapi_connection.cursor()
     cur.execute("PRAGMA journal_mode=WAL")
     cur.execute("PRAGMA synchronous=NORMAL")
     cur.execute("PRAGMA foreign_keys=ON")
-    cur.execute(f"PRAGMA busy_timeout={_BUSY_TIMEOUT_MS}")
+    cur.execute(f"PRAGMA busy_timeout={busy_ms}")
     cur.close()
 
 
 class SQLAlchemyStore(Store):
     """A :class:`Store` on any SQLAlchemy URL; the schema is migrated to head on open."""
 
-    def __init__(self, url: str, *, echo: bool = False, native_upsert: bool = True) -> None:
+    def __init__(self, url: str, *, echo: bool = False, native_upsert: bool = True,
+                 busy_timeout: float | None = None) -> None:
         """`native_upsert=False` takes the portable upsert even on SQLite and PostgreSQL (the
-        path of every other dialect; the contract suite runs it on SQLite)."""
+        path of every other dialect; the contract suite runs it on SQLite). `busy_timeout`:
+        SQLite's, in seconds (:func:`busy_timeout_s`)."""
         self.url = url
         self._engine: Engine = create_engine(url, echo=echo, json_serializer=_json.dumps)
         if self._engine.dialect.name == "sqlite":
-            event.listen(self._engine, "connect", _sqlite_pragmas)
+            busy_ms = round(busy_timeout_s(busy_timeout) * 1000)
+            event.listen(self._engine, "connect", functools.partial(_sqlite_pragmas, busy_ms))
         upgrade_to_head(self._engine)
         self._sessions = sessionmaker(self._engine, expire_on_commit=False)
         # Every read is one statement, so it needs no transaction around it: outside one,
