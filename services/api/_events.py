@@ -13,8 +13,10 @@ Wire format (text/event-stream), one event::
     event: generation
     data: {"run_id": "…", "generation": 2, "best_fitness": 0.41, …, "emitted_at": 1.7e9}
 
-Kinds: run_status, generation, worker_joined, worker_left, worker_quarantined (a worker
-caught handing in a wrong result), campaign_trial, campaign_status. A comment line
+Kinds: run_status, generation, store_fault and store_recovered (a run's store call
+refused by an operational fault, and done at last), worker_joined, worker_left,
+worker_quarantined (a worker caught handing in a wrong result), campaign_trial,
+campaign_status. A comment line
 ``: keep-alive`` is sent every 15 s of silence.
 """
 
@@ -35,8 +37,9 @@ from services.coordinator import CoordinatorApi
 
 __all__ = ["STREAMED_KINDS", "EventHub", "format_sse"]
 
-STREAMED_KINDS = ("run_status", "generation", "worker_joined", "worker_left",
-                  "worker_quarantined", "campaign_trial", "campaign_status")
+STREAMED_KINDS = ("run_status", "generation", "store_fault", "store_recovered",
+                  "worker_joined", "worker_left", "worker_quarantined", "campaign_trial",
+                  "campaign_status")
 Event = tuple[str | None, str]  # the run it is of (None: any), its SSE text
 FLUSH_S = 0.05  # events are sent in batches at most this often
 

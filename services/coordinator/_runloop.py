@@ -4,7 +4,8 @@ ask → cut into jobs → dispatch → collect → tell → commit the generatio
 transaction → repeat. The loop starts from the run's last committed engine
 state, so a restarted coordinator continues exactly where the committed
 history ends (evaluations of an uncommitted generation are simply redone,
-with the same seeds, hence the same numbers).
+with the same seeds, hence the same numbers). Every store call goes through a
+:class:`StoreRetry`: a store fault pauses the run, it does not fail it.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import uuid
 import zlib
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -27,6 +28,7 @@ from common.controllers import baseline_record, run_episode, validate
 from common.evolution import CachePlan, EvaluationCache, Method, generation_stats, method_of
 from common.wire import ItemResult, JobItem, JobMessage, ResultMessage
 from services.coordinator._dispatcher import Dispatcher, Job
+from services.coordinator._storefaults import StoreAbandonedError, StoreRetry
 from services.coordinator._verify import Verifier
 from services.store import (
     GenerationRecord,
@@ -41,6 +43,11 @@ from services.store import (
 __all__ = ["JobFailedError", "JobSizing", "RunLoop"]
 
 log = logging.getLogger("plumeforge.run")
+
+T = TypeVar("T")
+# when stops of different reasons come, the strongest is the run's: a shutdown leaves the
+# run "running" (to resume), so it must not undo a pause or a cancel asked for before it
+_STOP_RANK = {"": 0, "shutdown": 1, "paused": 2, "cancelled": 3}
 
 
 class JobSizing:
@@ -201,6 +208,8 @@ class RunLoop(threading.Thread):
         self.on_event = on_event or (lambda kind, data: None)
         self.stop_event = threading.Event()
         self.stop_reason = ""
+        self._shutdown = threading.Event()  # the coordinator stops: no store call waits more
+        self._retry = StoreRetry({"run_id": run_id}, self.on_event)
         self._job_ids: set[str] = set()
         self._collector: _Collector | None = None  # the batch being evaluated
         self._batch: _Batch | None = None  # ... and its jobs
@@ -214,7 +223,10 @@ class RunLoop(threading.Thread):
     def stop(self, reason: str) -> None:
         """Ask the loop to stop: the generation being evaluated is dropped unless all its
         results are in (a resume evaluates it again); a cancel also withdraws its jobs."""
-        self.stop_reason = reason
+        if _STOP_RANK[reason] > _STOP_RANK[self.stop_reason]:
+            self.stop_reason = reason
+        if reason == "shutdown":
+            self._shutdown.set()
         self.stop_event.set()
         if reason == "cancelled":
             self.dispatcher.cancel(set(self._job_ids))
@@ -225,33 +237,59 @@ class RunLoop(threading.Thread):
     # -- the loop -------------------------------------------------------------------
     def run(self) -> None:
         try:
-            self._drop_unfinished_jobs()  # a crashed or paused generation's, redone now
-            self._run()
+            try:
+                self._drop_unfinished_jobs(self.stop_event)  # a crashed or paused generation's
+                self._run()
+            except StoreAbandonedError:  # stopped while waiting out a store fault
+                self._stopped()
+        except StoreAbandonedError as exc:  # ... and the coordinator stops: as after a crash
+            log.warning("run %s: status not written: %s", self.run_id, exc)
         except Exception as exc:
             log.exception("run %s failed", self.run_id)
-            self.store.set_run_status(self.run_id, "failed", f"{type(exc).__name__}: {exc}")
-            self.on_event("run_status", {"run_id": self.run_id, "status": "failed"})
+            self._failed(f"{type(exc).__name__}: {exc}")
         finally:  # every commit is written by now: drop the rows of what was not finished
-            self._drop_unfinished_jobs()
+            self._drop_unfinished_jobs(self._shutdown)
 
-    def _drop_unfinished_jobs(self) -> None:
+    def _store(self, what: str, call: Callable[..., T], *args: Any,
+               landed: Callable[[], bool] | None = None) -> T:
+        """`call(*args)` on the store, waiting out its faults until the run stops (then
+        StoreAbandonedError: what the run has not committed, a resume evaluates again)."""
+        return self._retry(what, lambda: call(*args), until=self.stop_event, landed=landed)
+
+    def _store_final(self, what: str, call: Callable[..., T], *args: Any) -> T:
+        """`call(*args)` on the store, waiting out its faults until the coordinator stops:
+        the writes of a stopping run (its status), which no stop may skip."""
+        return self._retry(what, lambda: call(*args), until=self._shutdown)
+
+    def _drop_unfinished_jobs(self, until: threading.Event) -> None:
         try:
-            self.store.drop_unfinished_jobs(self.run_id)
+            self._retry("job rows", lambda: self.store.drop_unfinished_jobs(self.run_id),
+                        until=until)
         except Exception:  # observability rows only: never fail a run over them
             log.exception("dropping the unfinished job rows of run %s failed", self.run_id)
+
+    def _failed(self, message: str) -> None:
+        try:
+            self._store_final("status", self.store.set_run_status, self.run_id, "failed",
+                              message)
+        except Exception:
+            log.exception("run %s: its failure not written", self.run_id)
+            return
+        self.on_event("run_status", {"run_id": self.run_id, "status": "failed"})
 
     def _run(self) -> None:
         # built by the run's thread: an engine the experiment cannot make fails the run
         engine = self._method = method_of(self.exp)
         self._cache: EvaluationCache[ItemResult] = EvaluationCache(engine.cache_key)
         assert engine.scenario is not None  # the replay's scenario reads the YAML: once, here
-        record = self.store.get_run(self.run_id)
+        record = self._store("run", self.store.get_run, self.run_id)
         state = engine.loads(record.engine_state) if record.engine_state else engine.init()
         generation = record.generations_done
         self._best = min([math.inf, *(g.best_fitness for g in
-                                      self.store.list_generations(self.run_id)
+                                      self._store("generations", self.store.list_generations,
+                                                  self.run_id)
                                       if not math.isnan(g.best_fitness))])
-        self.store.set_run_status(self.run_id, "running")
+        self._store("status", self.store.set_run_status, self.run_id, "running")
         self.on_event("run_status", {"run_id": self.run_id, "status": "running"})
         # Between generations the workers wait for tell, ask and the dispatch only:
         # generation g + 1 is dispatched first, then a second thread commits g
@@ -264,7 +302,8 @@ class RunLoop(threading.Thread):
             pending: Future[None] | None = None
             batch = self._next_batch(engine, state, generation)
             if batch is not None:  # later batches' job rows go with the previous commit
-                committer.submit(self.store.upsert_jobs, batch.records("queued"))
+                committer.submit(self._store, "job rows", self.store.upsert_jobs,
+                                 batch.records("queued"))
                 # load the replay's kernels while the workers work
                 committer.submit(best_trajectory, self._method, self.run_id, generation,
                                  batch.payloads[0])
@@ -378,25 +417,31 @@ class RunLoop(threading.Thread):
                                   {"diversity": stats.diversity,
                                    "cache_hits": stats.cache_hits})
         jobs = batch.records("done") + (queued.records("queued") if queued is not None else [])
-        self.store.commit_generation(record, individuals, engine.dumps(state), trajectories,
-                                     jobs)
+        self._store(f"commit of generation {generation}", self.store.commit_generation, record,
+                    individuals, engine.dumps(state), trajectories, jobs,
+                    landed=lambda: self._committed(generation))
         # the event carries the stored row, so a live client and GET .../generations agree
         self.on_event("generation", dataclasses.asdict(record))
+
+    def _committed(self, generation: int) -> bool:
+        """Whether generation `generation`'s commit landed (its answer lost with a fault)."""
+        return self.store.get_run(self.run_id, with_state=False).generations_done > generation
 
     def _stopped(self) -> None:
         if self.stop_reason == "shutdown":  # the coordinator stops: the run stays "running"
             return  # and the next coordinator resumes it, as after a crash
         status: RunStatus = "cancelled" if self.stop_reason == "cancelled" else "paused"
-        self.store.set_run_status(self.run_id, status)
+        self._store_final("status", self.store.set_run_status, self.run_id, status)
         self.on_event("run_status", {"run_id": self.run_id, "status": status})
 
     def _finish(self, engine: Method, state: Any) -> None:
         best, _ = engine.best(state)
         generation = engine.generation(state) - 1
         summary, trajectories = validate_best(self._method, self.run_id, generation, best)
-        self.store.add_validation(ValidationRecord(self.run_id, generation, summary, time.time()))
-        self.store.add_trajectories(trajectories)
-        self.store.set_run_status(self.run_id, "finished")
+        self._store("validation", self.store.add_validation,
+                    ValidationRecord(self.run_id, generation, summary, time.time()))
+        self._store("trajectories", self.store.add_trajectories, trajectories)
+        self._store("status", self.store.set_run_status, self.run_id, "finished")
         self.on_event("run_status", {"run_id": self.run_id, "status": "finished"})
 
 

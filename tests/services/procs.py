@@ -140,12 +140,34 @@ def _reference(exp_json: str) -> dict[str, Any]:
             "genome_sha256": payload_sha256(result.best)}
 
 
-class Up:
-    """`plumeforge up` on free ports, with its API."""
+def stored_outcome(db: Path, run_id: str) -> dict[str, Any]:
+    """A run's numbers as its store holds them, in `local_reference`'s terms: its status,
+    per-generation best fitness and the hashes of its final population and best genome."""
+    from common.config import ExperimentConfig
+    from common.evolution import method_of, payload_sha256, population_sha256
+    from services.store import open_store
 
-    def __init__(self, tmp: Path, *args: str) -> None:
+    store = open_store(db)
+    try:
+        run = store.get_run(run_id)
+        best = [g.best_fitness for g in store.list_generations(run_id)]
+    finally:
+        store.close()
+    out: dict[str, Any] = {"status": run.status, "best_fitness": best}
+    if run.engine_state is not None:
+        engine = method_of(ExperimentConfig.model_validate(run.experiment))
+        state = engine.loads(run.engine_state)
+        out["population_sha256"] = population_sha256(engine, state)
+        out["genome_sha256"] = payload_sha256(engine.best(state)[0])
+    return out
+
+
+class Up:
+    """`plumeforge up` on free ports, with its API (on `tmp`/up.db unless `db` is given)."""
+
+    def __init__(self, tmp: Path, *args: str, db: Path | None = None) -> None:
         self.port, self.endpoint = free_port(), f"tcp/127.0.0.1:{free_port()}"
-        self.db, self.log = tmp / "up.db", tmp / "up"
+        self.db, self.log = db or tmp / "up.db", tmp / "up"
         self.proc = spawn("up", "--db", str(self.db), "--zenoh", self.endpoint,
                           "--port", str(self.port), *args, log=self.log)
         self.http = httpx.Client(base_url=f"http://127.0.0.1:{self.port}", timeout=30)
@@ -184,6 +206,13 @@ class Up:
     def close(self) -> None:
         self.http.close()
         stop(self.proc)
+
+
+def jobs_held(api_port: int, worker: subprocess.Popen[bytes]) -> int:
+    """Jobs in flight on the evaluating process that `plumeforge worker` spawned."""
+    (pid,) = [p for p in children(worker.pid) if is_worker(p)]
+    rows = httpx.get(f"http://127.0.0.1:{api_port}/api/workers", timeout=10).json()["workers"]
+    return sum(w["jobs_in_flight"] for w in rows if f"-{pid}-" in w["worker_id"])
 
 
 def children(pid: int) -> list[int]:

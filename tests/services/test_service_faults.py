@@ -7,20 +7,17 @@ every individual stored once.
 from __future__ import annotations
 
 import signal
-import subprocess
 from pathlib import Path
 
-import httpx
 import pytest
 
 from services.store import open_store
 from tests.services.procs import (
     cache_hits_per_generation,
-    children,
     committed_generations,
     free_port,
     individuals_per_generation,
-    is_worker,
+    jobs_held,
     last_json,
     local_reference,
     max_job_attempt,
@@ -80,7 +77,7 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
         # a second worker joins; the first, alone until now, is busy with generation 1
         workers.append(spawn("worker", "--connect", endpoint, "--processes", "1",
                              log=tmp_path / "worker1"))
-        wait_for(lambda: _jobs_held(api, workers[0]) >= 1, 60, "worker 0 to hold a job")
+        wait_for(lambda: jobs_held(api, workers[0]) >= 1, 60, "worker 0 to hold a job")
         stop(workers[0], signal.SIGKILL)  # kill -9 in the middle of a generation
         assert committed_generations(db) < SLOW["generations"]
         assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
@@ -89,13 +86,6 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
             stop(p)
     _check(tmp_path, db, tmp_path / "up.out", reference)
     assert max_job_attempt(db) >= 2  # the dead worker's jobs were handed out again
-
-
-def _jobs_held(api_port: int, worker: subprocess.Popen[bytes]) -> int:
-    """Jobs in flight on the evaluating process that `plumeforge worker` spawned."""
-    (pid,) = [p for p in children(worker.pid) if is_worker(p)]
-    rows = httpx.get(f"http://127.0.0.1:{api_port}/api/workers", timeout=10).json()["workers"]
-    return sum(w["jobs_in_flight"] for w in rows if f"-{pid}-" in w["worker_id"])
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["kill-9", "sigterm"])
