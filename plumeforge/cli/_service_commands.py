@@ -142,8 +142,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             "--submit", help="an experiment to start: a bundled name (`plumeforge experiments` "
             "lists them) or a YAML file; repeatable")]
         = None,
-        exit_when_done: Annotated[bool, typer.Option("--exit-when-done",
-                                                     help="stop when no run is left")] = False,
+        exit_when_done: Annotated[bool, typer.Option(
+            "--exit-when-done", help="stop when no run is left; exit 1 if a run it resumed or "
+            "submitted failed")] = False,
         as_json: Annotated[bool, typer.Option("--json", help="print each run's summary")]
         = False,
         prefix: Annotated[str, typer.Option("--prefix", help="key prefix of the deployment "
@@ -251,7 +252,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         typer.echo(f"coordinator on {endpoint}, store {_shown(db)}, {workers} local worker(s); "
                    f"runs: {', '.join(run_ids) or 'none'} (the first start compiles the numba "
                    f"kernels: about a minute)", err=True)
-        done = threading.Event()
+        done, statuses = threading.Event(), []
         threading.Thread(target=_progress, args=(coordinator, done), daemon=True).start()
         signal.signal(signal.SIGTERM, lambda *a: done.set())
         signal.signal(signal.SIGINT, lambda *a: done.set())
@@ -267,6 +268,7 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                 p.join(timeout=30)
             for run_id in run_ids:
                 summary = run_summary(store, run_id)
+                statuses.append(summary["status"])
                 if as_json:
                     typer.echo(json.dumps(summary))
                 else:
@@ -277,6 +279,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                 server.close()
             campaigns.close()
             coordinator.close()
+        if exit_when_done and "failed" in statuses:  # a cancelled run was meant to stop
+            typer.echo(f"{statuses.count('failed')} run(s) failed", err=True)
+            raise typer.Exit(1)
 
     @bench.command("service")
     def bench_service_command(

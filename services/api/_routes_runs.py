@@ -130,7 +130,8 @@ def pause_run(request: Request, run_id: RunId) -> RunOut:
 @router.post("/{run_id}/resume", response_model=RunOut, responses={
     **CONTROL, **links(200, "the run, queued again", **run_links("pause_run", "cancel_run"))})
 def resume_run(request: Request, run_id: RunId) -> RunOut:
-    """Continue a paused run from its last committed generation; 409 unless paused."""
+    """Continue a paused or failed run from its last committed generation; 409 unless
+    paused or failed."""
     return run_out(_runs(request).control(run_id, "resume"))
 
 

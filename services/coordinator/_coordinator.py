@@ -25,13 +25,22 @@ from services.coordinator._dispatcher import Dispatcher
 from services.coordinator._runloop import JobSizing, RunLoop
 from services.coordinator._transport import Gate, Transport
 from services.coordinator._verify import Verifier, VerifyPolicy
-from services.store import FINISHED_STATUSES, RunRecord, Store, StoreError, WorkerRecord
+from services.store import (
+    FINISHED_STATUSES,
+    RunRecord,
+    RunStatus,
+    Store,
+    StoreError,
+    WorkerRecord,
+    transient,
+)
 
-__all__ = ["Coordinator", "CoordinatorError"]
+__all__ = ["RESUMABLE_STATUSES", "Coordinator", "CoordinatorError"]
 
 log = logging.getLogger("plumeforge.coordinator")
 
 _MAX_HELLOS = 4096
+RESUMABLE_STATUSES: tuple[RunStatus, ...] = ("paused", "failed")
 
 
 class CoordinatorError(ValueError):
@@ -55,6 +64,9 @@ class Coordinator:
         self.store = store
         self.lease_s = lease_s
         self._lock = threading.RLock()
+        # a run's state changes (submit, pause, resume, cancel) one at a time: a cancel
+        # never falls between a run's creation or resumption and the start of its loop
+        self._control = threading.Lock()
         self._save_lock = threading.Lock()  # taken before self._lock, never after
         self._loops: dict[str, RunLoop] = {}
         self._workers: dict[str, dict[str, Any]] = {}
@@ -116,9 +128,11 @@ class Coordinator:
         """Create a run for `exp` and start it; returns its id."""
         run_id = uuid.uuid4().hex[:12]
         now = time.time()
-        self.store.create_run(RunRecord(run_id, name or exp.name, exp.model_dump(mode="json"),
-                                        exp.seed, "queued", now, now))
-        self._launch(run_id, exp)
+        with self._control:
+            self.store.create_run(RunRecord(run_id, name or exp.name,
+                                            exp.model_dump(mode="json"), exp.seed, "queued",
+                                            now, now))
+            self._launch(run_id, exp)
         return run_id
 
     def _launch(self, run_id: str, exp: ExperimentConfig) -> None:
@@ -138,32 +152,66 @@ class Coordinator:
     def pause(self, run_id: str) -> None:
         """Stop the run now (the generation being evaluated is dropped unless all its results
         are in); resume() continues from the last committed generation, with the same seeds."""
-        if self.run(run_id).status not in ("queued", "running"):
-            raise CoordinatorError(f"run {run_id} is {self.run(run_id).status}, not running")
-        loop = self._loop(run_id)
-        if loop is not None:
-            loop.stop("paused")
-            loop.join()
-        else:
-            self.store.set_run_status(run_id, "paused")
+        with self._control:
+            status = self.run(run_id).status
+            if status not in ("queued", "running"):
+                raise CoordinatorError(f"run {run_id} is {status}, not running")
+            loop = self._stop_loop(run_id, "paused")
+        self._settle(run_id, loop, "paused")
 
     def resume(self, run_id: str) -> None:
+        """Continue a paused or failed run from its last committed generation (a failed
+        run's cause may be gone: a poison job's worker fixed, the store repaired)."""
+        self._resumable(run_id)
+        old = self._loop(run_id)
+        if old is not None:  # over, but its thread may still be dropping its job rows
+            old.join()
+        with self._control:
+            run = self._resumable(run_id)  # a concurrent resume may have been first
+            self.store.set_run_status(run_id, "queued")
+            self._launch(run_id, ExperimentConfig.model_validate(run.experiment))
+
+    def _resumable(self, run_id: str) -> RunRecord:
         run = self.run(run_id)
-        if run.status != "paused":
-            raise CoordinatorError(f"run {run_id} is {run.status}, not paused")
-        self.store.set_run_status(run_id, "queued")
-        self._launch(run_id, ExperimentConfig.model_validate(run.experiment))
+        if run.status not in RESUMABLE_STATUSES:
+            raise CoordinatorError(f"run {run_id} is {run.status}, not paused or failed")
+        return run
 
     def cancel(self, run_id: str) -> None:
-        run = self.run(run_id)
-        if run.status in FINISHED_STATUSES:
-            raise CoordinatorError(f"run {run_id} is already {run.status}")
+        with self._control:
+            run = self.run(run_id)
+            if run.status in FINISHED_STATUSES:
+                raise CoordinatorError(f"run {run_id} is already {run.status}")
+            loop = self._stop_loop(run_id, "cancelled")
+        self._settle(run_id, loop, "cancelled")
+
+    def _stop_loop(self, run_id: str, status: RunStatus) -> RunLoop | None:
+        """Ask the run's live loop to stop, for `status` (it writes it as it ends); with no
+        live loop, write `status` now. The loop stopped, if any (under the control lock)."""
         loop = self._loop(run_id)
         if loop is not None and loop.is_alive():
-            loop.stop("cancelled")
-            loop.join()
-        else:
-            self.store.set_run_status(run_id, "cancelled")
+            loop.stop(status)
+            return loop
+        self._set_status(run_id, status)
+        return None
+
+    def _settle(self, run_id: str, loop: RunLoop | None, status: RunStatus) -> None:
+        """Wait for the stopped `loop` to end (outside the control lock: it may be finishing
+        a commit), then make sure the run is `status` unless it ended otherwise meanwhile
+        (finished, failed, or cancelled by a cancel that came while a pause was ending)."""
+        if loop is None:
+            return
+        loop.join()
+        with self._control:
+            if self._loop(run_id) is not loop:  # resumed meanwhile: a new loop's run
+                return
+            if self.run(run_id).status not in (*FINISHED_STATUSES, status):
+                self._set_status(run_id, status)
+
+    def _set_status(self, run_id: str, status: RunStatus) -> None:
+        """A status no run loop writes (the run has none live), published as theirs are."""
+        self.store.set_run_status(run_id, status)
+        self._event("run_status", {"run_id": run_id, "status": status})
 
     def wait(self, run_id: str, timeout: float | None = None) -> RunRecord:
         """Block until the run is no longer queued/running (or timeout)."""
@@ -262,8 +310,12 @@ class Coordinator:
             for record in records:
                 try:
                     self.store.upsert_worker(record)
-                except Exception:  # a closing store: the next flush or start catches up
-                    log.exception("saving worker %s failed", record.worker_id)
+                except Exception as exc:  # a closing or faulty store: the next flush catches up
+                    if transient(exc):
+                        log.warning("saving worker %s failed: %s", record.worker_id,
+                                    str(getattr(exc, "orig", exc)))
+                    else:
+                        log.exception("saving worker %s failed", record.worker_id)
 
     def _worker_record(self, worker_id: str) -> WorkerRecord:
         w = self._workers[worker_id]

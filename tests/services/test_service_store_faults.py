@@ -1,15 +1,19 @@
 """Store faults under a real `plumeforge up` (its API, its event stream, a real SQLite
-file).
+file), and what becomes of a run that fails.
 
 - The store locked by another process's connection for three busy timeouts, or its disk
   full: the run pauses (``store_fault`` events on GET /api/events, nothing committed),
   then ends with exactly the numbers of an undisturbed run.
+- A run failed for good (a job past --max-attempts): `up --exit-when-done` exits 1; a
+  later `up` resumes it on request (200), from its last committed generation, and it
+  ends as an undisturbed run.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import signal
 import sqlite3
 import subprocess
 import threading
@@ -22,13 +26,16 @@ import pytest
 
 from plumeforge.cli._client import sse_events
 from tests.services.procs import (
+    Up,
     committed_generations,
     free_port,
     individuals_per_generation,
+    jobs_held,
     last_json,
     local_reference,
     spawn,
     stop,
+    stored_outcome,
     wait_for,
     write_experiment,
 )
@@ -181,3 +188,46 @@ def test_a_full_disk_pauses_the_run(tmp_path: Path, small_disk: Path) -> None:
     assert {f["error"] for f in faults} <= {"OperationalError: database or disk is full",
                                             "OperationalError: disk I/O error"}
     assert [r for r in stream.of("store_recovered") if r["run_id"] == run_id]
+
+
+def test_a_failed_run_fails_up_and_resumes_from_its_last_commit(tmp_path: Path) -> None:
+    """The one worker killed mid-generation with --max-attempts 1: the run fails; `up
+    --exit-when-done` exits 1. A second `up` leaves the failed run as it is, resumes it
+    when asked (200, not 409), and it ends identical to an undisturbed run."""
+    exp = write_experiment(tmp_path, **SLOW)
+    reference = local_reference(exp)
+    db, api, zenoh = tmp_path / "run.db", free_port(), f"tcp/127.0.0.1:{free_port()}"
+    first = spawn("up", "--workers", "0", "--max-attempts", "1", "--db", str(db), "--zenoh",
+                  zenoh, "--port", str(api), "--submit", str(exp), "--exit-when-done",
+                  "--json", log=tmp_path / "up1")
+    worker = spawn("worker", "--connect", zenoh, "--processes", "1", log=tmp_path / "worker")
+    try:
+        wait_for(lambda: committed_generations(db) >= 2, 600, "two generations")
+        wait_for(lambda: jobs_held(api, worker) >= 1, 60, "the worker to hold a job")
+        stop(worker, signal.SIGKILL)  # its jobs' only attempt is lost
+        assert first.wait(120) == 1, (tmp_path / "up1.err").read_text()[-3000:]
+    finally:
+        stop(worker)
+        stop(first)
+    (summary,) = last_json(tmp_path / "up1.out")
+    assert summary["status"] == "failed"
+    assert "1 run(s) failed" in (tmp_path / "up1.err").read_text()
+    run_id, committed = summary["run_id"], summary["generations"]
+    assert 2 <= committed < SLOW["generations"]
+    (tmp_path / "second").mkdir()
+    second = Up(tmp_path / "second", "--workers", "1", db=db)
+    try:
+        failed = second.run(run_id)
+        assert failed["status"] == "failed" and "JobFailedError" in failed["message"]
+        resumed = second.http.post(f"/api/runs/{run_id}/resume")
+        assert resumed.status_code == 200, resumed.text
+        assert resumed.json()["status"] in ("queued", "running")
+        assert second.wait(run_id)["status"] == "finished"
+        log = second.log.with_suffix(".err").read_text()
+    finally:
+        second.close()
+    assert f"from generation {committed + 1}" in log
+    outcome = stored_outcome(db, run_id)
+    assert outcome["best_fitness"] == reference["best_fitness"]
+    assert outcome["population_sha256"] == reference["population_sha256"]
+    assert outcome["genome_sha256"] == reference["genome_sha256"]

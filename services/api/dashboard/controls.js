@@ -25,7 +25,7 @@ export function controlButtons(run, after) {
   box.update = (r) => {
     current = r;
     pause.disabled = !ACTIVE.includes(r.status);
-    resume.disabled = r.status !== "paused";
+    resume.disabled = !["paused", "failed"].includes(r.status);  // from the last commit
     cancel.disabled = ![...ACTIVE, "paused"].includes(r.status);
   };
   box.update(run);
