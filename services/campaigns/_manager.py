@@ -13,6 +13,11 @@ coordinator resumes the runs themselves, and the campaign's thread submits the
 trials not yet submitted. A run submitted just before a crash, but not yet linked,
 is adopted by its name (``CAMPAIGN_ID/CAMPAIGN-cCELL-sSEED``) instead of being evolved
 twice.
+
+A cancel is atomic with respect to the submissions: a run is submitted and linked under
+its campaign's lock, after the campaign was read "running" under that lock, and the
+cancel takes the same lock to mark the campaign cancelled and list its runs. So every
+run submitted before the cancel is in that list and cancelled, and none comes after.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ from services.campaigns._runner import (
     trial_row,
 )
 from services.coordinator import CoordinatorApi, CoordinatorError
-from services.store import CampaignRecord, CampaignRunRecord, StoreError
+from services.store import FINISHED_STATUSES, CampaignRecord, CampaignRunRecord, StoreError
 
 __all__ = ["CampaignManager", "run_campaign"]
 
@@ -57,6 +62,7 @@ class CampaignManager:
         self._threads: dict[str, threading.Thread] = {}
         self._progress: dict[str, CampaignProgress] = {}
         self._rows: dict[str, Row] = {}  # run_id -> row, once its run is over (it stays so)
+        self._submitting: dict[str, threading.Lock] = {}  # campaign -> submit vs cancel
         self._stop = threading.Event()
         self._started = False
 
@@ -96,13 +102,21 @@ class CampaignManager:
         return record
 
     def cancel(self, campaign_id: str) -> None:
-        """Stop submitting trials and cancel the campaign's live runs."""
-        self.store.set_campaign_status(campaign_id, "cancelled")
-        for link in self.store.list_campaign_runs(campaign_id):
-            if self.store.get_run(link.run_id).status in _LIVE:
+        """Stop submitting trials and cancel every run of the campaign not over yet (paused
+        ones too: nothing of a cancelled campaign is left to resume)."""
+        with self._gate(campaign_id):  # no submission of this campaign before or after
+            self.store.set_campaign_status(campaign_id, "cancelled")
+            links = self.store.list_campaign_runs(campaign_id)
+        for link in links:
+            if self.store.get_run(link.run_id).status not in FINISHED_STATUSES:
                 with contextlib.suppress(CoordinatorError):  # it ended meanwhile
                     self.coordinator.cancel(link.run_id)
         self._event(campaign_id, "campaign_status", status="cancelled")
+
+    def _gate(self, campaign_id: str) -> threading.Lock:
+        """The campaign's lock, held to submit one of its runs or to cancel it."""
+        with self._lock:
+            return self._submitting.setdefault(campaign_id, threading.Lock())
 
     # -- reading ----------------------------------------------------------------------
     def config(self, campaign_id: str) -> CampaignConfig:
@@ -185,8 +199,12 @@ class CampaignManager:
             if self.store.get_campaign(campaign_id).status != "running":
                 return
             while todo and len(live) < self.concurrency:
-                cell, trial = todo.pop(0)
-                live[self._start_trial(campaign_id, config, cell, trial)] = (cell, trial)
+                cell, trial = todo[0]
+                run_id = self._start_trial(campaign_id, config, cell, trial)
+                if run_id is None:  # cancelled
+                    return
+                todo.pop(0)
+                live[run_id] = (cell, trial)
             for run_id in [r for r in live if self.store.get_run(r).status not in _LIVE]:
                 cell, trial = live.pop(run_id)
                 self.coordinator.wait(run_id)
@@ -202,19 +220,26 @@ class CampaignManager:
             self._event(campaign_id, "campaign_status", status="finished")
 
     def _start_trial(self, campaign_id: str, config: CampaignConfig, cell: CampaignCell,
-                     trial: int) -> str:
-        """The trial's run: one of the same name left unlinked by a crash, else a new one."""
+                     trial: int) -> str | None:
+        """The trial's run: one of the same name left unlinked by a crash, else a new one;
+        None if the campaign is no longer running. Checked, submitted and linked under the
+        campaign's lock, so a cancel comes wholly before or wholly after."""
         exp = cell.trial(config, trial)
         name = f"{campaign_id}/{exp.name}"
-        orphans = [r.run_id for r in self.store.list_runs() if r.name == name
-                   and self.store.campaign_of_run(r.run_id) is None]
-        run_id = orphans[0] if orphans else self.coordinator.submit(exp, name=name)
-        try:
-            self.store.add_campaign_run(CampaignRunRecord(campaign_id, cell.index, trial,
-                                                          run_id))
-        except StoreError:
-            log.exception("campaign %s: linking run %s", campaign_id, run_id)
-            raise
+        with self._gate(campaign_id):
+            if self.store.get_campaign(campaign_id).status != "running":
+                return None
+            orphans = [r.run_id for r in self.store.list_runs(with_state=False)
+                       if r.name == name and self.store.campaign_of_run(r.run_id) is None]
+            run_id = orphans[0] if orphans else self.coordinator.submit(exp, name=name)
+            try:
+                self.store.add_campaign_run(CampaignRunRecord(campaign_id, cell.index, trial,
+                                                              run_id))
+            except StoreError:
+                log.exception("campaign %s: linking run %s", campaign_id, run_id)
+                with contextlib.suppress(CoordinatorError):  # not to be left going unlinked
+                    self.coordinator.cancel(run_id)
+                raise
         return run_id
 
     def _event(self, campaign_id: str, kind: str, **data: Any) -> None:
