@@ -89,9 +89,10 @@ class Verifier:
         `run_id` (`new_best`: it beats the run's best so far).
 
         Checked: a worker's first ``probation`` results, every new best, and a result
-        whose keyed hash of (run, generation, index) falls below ``fraction``: a secret
-        key, so no worker can tell which results will be checked, and a function of the
-        individual, not of arrival order, so an attempt evaluated again is sampled alike.
+        whose keyed hash of (generation, index) falls below ``fraction``: a secret key, so
+        no worker can tell which results will be checked, and a function of the
+        individual's place, not of arrival order or of the run's random id, so an attempt
+        evaluated again is sampled alike and a fixed key samples a run reproducibly.
         """
         with self._lock:
             self._seen[worker_id] += 1
@@ -101,7 +102,8 @@ class Verifier:
             return True
         if self.policy.fraction <= 0.0:
             return False
-        digest = hmac.digest(self._key, f"{run_id}:{generation}:{index}".encode(), "sha256")
+        del run_id  # every run samples the same places: the key is what no worker knows
+        digest = hmac.digest(self._key, f"{generation}:{index}".encode(), "sha256")
         return int.from_bytes(digest[:8], "big") < self.policy.fraction * 2.0**64
 
     def check(self, experiment: str, generation: int, item: JobItem, got: ItemResult,

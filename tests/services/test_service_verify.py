@@ -92,15 +92,16 @@ def test_dishonest_and_garbage_workers_are_quarantined_and_the_run_is_unchanged(
 
 def test_a_patient_liar_caught_late_leaves_the_run_as_an_honest_run(tmp_path: Path) -> None:
     """The outside test's liar: 1 % of its results, 3 % better, never a new best, and here
-    with metrics to match, so only the sample can see it. Its lies of generation 1
-    reach a population; the sample (a fixed key, so the test is reproducible) catches one
-    in generation 2, the run goes back to generation 0 (the liar's first unchecked
-    result) and ends with exactly the undisturbed run's population."""
-    path = write_experiment(tmp_path, name="patient", population=60, generations=5,
+    with metrics to match, so only the sample can see it. With the sample's key fixed
+    (2: reproducible), its first lie (individual 33 of generation 2) is not sampled and
+    reaches the populations of generations 2 to 5; a later one (individual 48 of
+    generation 6) is. The run then goes back to generation 0, the liar's first unchecked
+    result, and ends with exactly the undisturbed run's population."""
+    path = write_experiment(tmp_path, name="patient", population=60, generations=8,
                             evaluations=2)
     reference = local_reference(path)
     up = Up(tmp_path, "--workers", "0", "--verify-fraction", "0.5", "--verify-probation", "20",
-            "--verify-seed", "1")
+            "--verify-seed", "2")
     procs: list[subprocess.Popen[bytes]] = []
     try:
         procs.append(_wrong_worker("patient", up.endpoint, tmp_path / "patient"))
@@ -108,12 +109,12 @@ def test_a_patient_liar_caught_late_leaves_the_run_as_an_honest_run(tmp_path: Pa
         (liar,) = [w["worker_id"] for w in up.workers()["workers"] if w["live"]]
         run_id = up.submit(load_experiment(path).model_dump(mode="json"))
         wait_for(lambda: liar in _quarantined(up), 300, "the patient liar quarantined")
-        assert "of generation 2:" in _quarantined(up)[liar]
+        assert "individual 48 of generation 6:" in _quarantined(up)[liar]
         procs.append(spawn("worker", "--connect", up.endpoint, "--processes", "1",
                            log=tmp_path / "honest"))
         run = up.wait(run_id)
         assert run["status"] == "finished", up.stderr()
-        assert "went back to generation 0 (2 generation(s) discarded)" in up.stderr()
+        assert "went back to generation 0 (6 generation(s) discarded)" in up.stderr()
         assert up.best_fitness(run_id) == reference["best_fitness"]
     finally:
         for p in procs:
