@@ -213,8 +213,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         except ConfigError as err:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
         settings = None if no_api else _api_settings(host, port)
-        # the API in a process of its own (plumeforge/api_process.py), forked before any
-        # thread starts; a memory store cannot be shared, so its API stays in this process
+        # the API in a process of its own (plumeforge/api_process.py), started again if it
+        # dies; a memory store cannot be shared, so its API stays in this process
         rpc, own = None, None
         if settings is not None and db != "memory":
             rpc = RpcAddress()
@@ -255,9 +255,14 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         threading.Thread(target=_progress, args=(coordinator, done), daemon=True).start()
         signal.signal(signal.SIGTERM, lambda *a: done.set())
         signal.signal(signal.SIGINT, lambda *a: done.set())
+        failure = None
         try:
             while not done.wait(0.5):
                 if exit_when_done and not coordinator.busy() and not campaigns.busy():
+                    break
+                if api is own is not None and (failure := own.check()) is not None:
+                    typer.echo(f"error: {failure}; stopping (the runs stay resumable)",
+                               err=True)
                     break
         finally:
             for p in procs:
@@ -277,6 +282,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                 server.close()
             campaigns.close()
             coordinator.close()
+        if failure is not None:  # no API to serve: an error, for whatever runs `up`
+            raise typer.Exit(1)
 
     @bench.command("service")
     def bench_service_command(

@@ -1,15 +1,18 @@
 """`plumeforge up` serves its API from a process of its own (plumeforge/api_process.py):
-which process holds the port, the priorities, and that the process never outlives `up`."""
+which process holds the port, the priorities, that the process never outlives `up`, and
+that `up` starts it again when it dies (or exits non-zero when it cannot)."""
 
 from __future__ import annotations
 
 import os
 import signal
 import socket
+import sqlite3
 import subprocess
 import time
 from pathlib import Path
 
+import httpx
 import pytest
 
 from tests.api.stack import experiment, running_stack
@@ -20,12 +23,25 @@ def _children(pid: int) -> list[int]:
     return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
 
 
+def _cmdline(pid: int) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
 def _api_process(up: int) -> int | None:
-    """up's forked child (same command line; the workers are spawned, with their own)."""
-    own = Path(f"/proc/{up}/cmdline").read_bytes()
-    found = [c for c in _children(up) if Path(f"/proc/{c}/cmdline").read_bytes() == own]
+    """The API's process: the child of up's fork server (multiprocessing's; up's other
+    children are the spawned workers and multiprocessing's resource tracker)."""
+    servers = [c for c in _children(up) if b"multiprocessing.forkserver" in _cmdline(c)]
+    assert len(servers) <= 1, servers
+    found = [c for s in servers for c in _children(s)]
     assert len(found) <= 1, found
     return found[0] if found else None
+
+
+def _workers(up: int) -> list[int]:
+    return [c for c in _children(up) if b"spawn_main" in _cmdline(c)]
 
 
 def _listening_inodes(port: int) -> set[str]:
@@ -82,7 +98,7 @@ def test_the_api_has_a_process_of_its_own_at_normal_priority(tmp_path: Path) -> 
         assert _nice(api) == 0 and _nice(up) == 5
         assert os.sched_getscheduler(api) == os.SCHED_OTHER
         assert os.sched_getscheduler(up) == os.SCHED_BATCH
-        workers = [c for c in _children(up) if c != api]
+        workers = _workers(up)
         assert workers and all(_nice(w) == 5 for w in workers)
         assert all(os.sched_getscheduler(w) == os.SCHED_BATCH for w in workers)
         # `plumeforge worker` on a spare machine: --nice N (env PLUMEFORGE_NICE) and batch
@@ -135,6 +151,108 @@ def test_kill_9_of_up_ends_its_api_process(tmp_path: Path) -> None:
             s.bind(("127.0.0.1", stack.port))
 
 
+def _group_gone(pgid: int, timeout_s: float = 10.0) -> bool:
+    """Whether every process of group `pgid` ends within `timeout_s` (multiprocessing's fork
+    server and resource tracker end when their pipe from `up` reads end-of-file, a moment
+    after `up`)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _healthy(url: str) -> bool:
+    try:
+        return httpx.get(f"{url}/api/health", timeout=1).status_code == 200
+    except httpx.HTTPError:
+        return False
+
+
+def _wait_generations(client: httpx.Client, run_id: str, at_least: int) -> None:
+    end = time.monotonic() + 300  # the worker compiles its kernels first
+    while client.get(f"/api/runs/{run_id}").json()["generations_done"] < at_least:
+        assert time.monotonic() < end, client.get(f"/api/runs/{run_id}").json()
+        time.sleep(0.2)
+
+
+def test_a_killed_api_process_is_started_again_and_the_run_goes_on(tmp_path: Path) -> None:
+    """kill -9 of the API's process mid-run: within 10 s another serves on the same port,
+    with its own channel to the coordinator (a write, the pushed status); the run, which
+    the coordinator's process drives, finishes every generation; up's log says so."""
+    with running_stack(tmp_path) as stack:
+        with stack.client() as client:
+            run_id = client.post("/api/runs", json=experiment(generations=25)).json()["run_id"]
+            _wait_generations(client, run_id, 1)
+        api = _api_process(stack.proc.pid)
+        assert api is not None
+        os.kill(api, signal.SIGKILL)
+        killed = time.monotonic()
+        assert _gone(api)
+        while not _healthy(stack.url):
+            assert time.monotonic() - killed < 10, stack.stderr()
+            time.sleep(0.05)
+        back = _api_process(stack.proc.pid)
+        assert back is not None and back != api
+        assert _listening_inodes(stack.port) <= _sockets(back)
+        with stack.client() as client:
+            patched = client.patch(f"/api/runs/{run_id}", json={"tags": ["survived"]})
+            assert patched.status_code == 200, patched.text
+            assert client.get("/api/workers").json()["live_processes"] == 1
+            end = time.monotonic() + 300
+            while (run := client.get(f"/api/runs/{run_id}").json())["status"] != "finished":
+                assert time.monotonic() < end, run
+                time.sleep(0.2)
+            gens = client.get(f"/api/runs/{run_id}/generations").json()
+        assert [g["generation"] for g in gens] == list(range(25))
+        assert run["tags"] == ["survived"]
+        log = " ".join(stack.log.with_suffix(".err").read_text().split())
+    assert f"the API's process (pid {api}) died (killed by SIGKILL)" in log
+    assert f"the API's process is back: pid {back} serving on 127.0.0.1:{stack.port}" in log
+
+
+def test_up_exits_non_zero_when_its_api_process_cannot_be_started_again(
+        tmp_path: Path) -> None:
+    """The API's process killed and its port taken by another program at once: each new
+    process fails to bind; after 5 failures in a row (4 starts, back-off 0.5 s doubling)
+    `up` says why and exits 1, its run stopped as at a shutdown (still `running`, for the
+    next `up` to resume), nothing of it left running."""
+    with running_stack(tmp_path) as stack:
+        with stack.client() as client:
+            run_id = client.post("/api/runs", json=experiment(generations=400)).json()[
+                "run_id"]
+            _wait_generations(client, run_id, 1)
+        api = _api_process(stack.proc.pid)
+        assert api is not None
+        with socket.socket() as taken:
+            taken.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            os.kill(api, signal.SIGKILL)
+            end = time.monotonic() + 10
+            while True:  # as soon as the dead process's socket is closed
+                try:
+                    taken.bind(("127.0.0.1", stack.port))
+                    break
+                except OSError:
+                    assert time.monotonic() < end, "the killed API's port was never freed"
+                    time.sleep(0.005)
+            taken.listen()
+            code = stack.proc.wait(120)
+        log = " ".join(stack.log.with_suffix(".err").read_text().split())
+    assert code == 1, log[-3000:]
+    assert log.count("starting another") == 4, log[-3000:]
+    assert ("error: the API's process cannot be started again: 5 failures in a row, the "
+            "last: the new API process did not serve") in log
+    assert "stopping (the runs stay resumable)" in log
+    with sqlite3.connect(f"file:{stack.db}?mode=ro", uri=True) as con:
+        ((status, done),) = con.execute("SELECT status, generations_done FROM runs "
+                                        "WHERE run_id = ?", (run_id,)).fetchall()
+    assert status == "running" and 1 <= done < 400
+    assert _group_gone(stack.proc.pid), "a process of up outlived it"
+
+
 def test_a_memory_store_keeps_the_api_in_up(tmp_path: Path) -> None:
     """A memory store cannot be read from another process: the API stays in up's."""
     with running_stack(tmp_path, db="memory") as stack, stack.client() as client:
@@ -160,8 +278,7 @@ def test_an_explicit_port_in_use_is_an_error_and_leaves_nothing_running(
     assert proc.returncode == 2, err.decode()
     text = " ".join(err.decode().split())
     assert "--port" in text and str(port) in text
-    with pytest.raises(ProcessLookupError):  # its API process went with it
-        os.killpg(proc.pid, 0)
+    assert _group_gone(proc.pid)  # its fork server went with it
 
 
 def test_the_api_process_writes_through_the_coordinators_store() -> None:
