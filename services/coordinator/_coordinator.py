@@ -68,6 +68,7 @@ class Coordinator:
         self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
                          on_left=self._left, grace_s=grace_s, gone=self._gone)
         self.transport = transport
+        self._close_dead_workers()  # before a worker can reach this coordinator
         transport.open(self.gate)
         self._stop = threading.Event()
         self._flusher = threading.Thread(target=self._flush_workers, name="workers",
@@ -78,6 +79,17 @@ class Coordinator:
         self._evaluations = 0
 
     # -- lifecycle --------------------------------------------------------------------
+    def _close_dead_workers(self) -> None:
+        """Close the worker rows a previous coordinator left open (it was killed, or its
+        machine went down, before its close wrote their `left_at`): they are not this
+        coordinator's workers. A worker still running reaches this one with its next poll
+        and registers under its id again (:meth:`_register`): its row is then open, with
+        this coordinator's joined_at and counts."""
+        closed = self.store.close_open_workers(time.time())
+        if closed:
+            log.warning("closed %d worker row(s) left open by a coordinator that did not "
+                        "stop: %s", len(closed), ", ".join(closed))
+
     def start(self) -> list[str]:
         """Resume every run left queued or running by a previous coordinator."""
         # Each generation allocates ~10^5 short-lived objects (payloads, messages,

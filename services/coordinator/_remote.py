@@ -35,7 +35,7 @@ STORE_WRITES = frozenset({"create_run", "set_run_status", "set_run_tags", "delet
                           "commit_generation", "add_trajectories", "add_validation",
                           "put_requested_validation", "create_campaign", "set_campaign_status",
                           "add_campaign_run", "delete_campaign", "upsert_jobs",
-                          "drop_unfinished_jobs", "upsert_worker"})
+                          "drop_unfinished_jobs", "upsert_worker", "close_open_workers"})
 # events before which the server pushes a fresh status (they change what it holds)
 STATUS_BEFORE = frozenset({"worker_joined", "worker_left", "worker_quarantined"})
 

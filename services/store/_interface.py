@@ -333,5 +333,14 @@ class Store(abc.ABC):
     def list_workers(self, live_only: bool = False) -> list[WorkerRecord]:
         """Workers (live_only: left_at is None), by join time."""
 
+    @abc.abstractmethod
+    def close_open_workers(self, left_at: float) -> list[str]:
+        """Set `left_at` on every worker row that has none, in one transaction; their ids.
+
+        A coordinator calls it as it starts, before any worker can reach it: with one
+        writer, every row still open then was left so by a coordinator that did not stop
+        (a kill -9 writes no `left_at`), and its workers are not this coordinator's.
+        """
+
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release connections."""

@@ -335,3 +335,10 @@ class MemoryStore(Store):
         with self._lock:
             found = [w for w in self._workers.values() if not live_only or w.left_at is None]
             return _copy(sorted(found, key=lambda w: (w.joined_at, w.worker_id)))
+
+    def close_open_workers(self, left_at: float) -> list[str]:
+        with self._lock:
+            open_ids = sorted(k for k, w in self._workers.items() if w.left_at is None)
+            for k in open_ids:
+                self._workers[k] = dataclasses.replace(self._workers[k], left_at=left_at)
+            return open_ids

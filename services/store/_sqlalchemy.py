@@ -474,6 +474,16 @@ class SQLAlchemyStore(Store):
             rows = s.scalars(q.order_by(WorkerRow.joined_at, WorkerRow.worker_id))
             return [cv.worker_of(r) for r in rows]
 
+    def close_open_workers(self, left_at: float) -> list[str]:
+        with self._write() as s:
+            open_ids = sorted(s.scalars(select(WorkerRow.worker_id)
+                                        .where(WorkerRow.left_at.is_(None))))
+            if open_ids:
+                s.execute(update(WorkerRow).where(WorkerRow.left_at.is_(None))
+                          .values(left_at=left_at)
+                          .execution_options(synchronize_session=False))
+            return open_ids
+
     def close(self) -> None:
         """Close every pooled connection (SQLite then checkpoints the WAL)."""
         self._engine.dispose()

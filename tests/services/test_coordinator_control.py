@@ -14,7 +14,7 @@ import pytest
 from common.config import load_experiment
 from plumeforge.local import local_coordinator
 from services.coordinator import Coordinator, CoordinatorError
-from services.store import open_store
+from services.store import WorkerRecord, open_store
 from tests.services.procs import local_reference, wait_for, write_experiment
 
 
@@ -108,3 +108,24 @@ def test_results_ride_on_the_workers_polls(tmp_path: Path, live: Coordinator) ->
     assert by_path["poll"] >= len(jobs) - 8 and by_path["poll"] > 3 * 4
     best = [g.best_fitness for g in live.store.list_generations(run_id)]
     assert best == reference["best_fitness"]
+
+
+def test_a_new_coordinator_closes_the_rows_left_open_and_a_returning_worker_reopens_its_own(
+        tmp_path: Path) -> None:
+    """Rows open in the store when a coordinator starts were left so by one that did not
+    stop (kill -9): all are closed before any worker can register; a worker that comes back
+    under its id (here local-0, of this coordinator's local workers) has an open row again,
+    as this coordinator's."""
+    store = open_store(tmp_path / "w.db")
+    store.upsert_worker(WorkerRecord("gone-1", "elsewhere", 2, 10.0, None, 50, 1.0))
+    store.upsert_worker(WorkerRecord("local-0", "here", 1, 20.0, None, 70, 2.0))
+    started = time.time()
+    with local_coordinator(store, workers=1) as coordinator:
+        wait_for(lambda: [w.worker_id for w in store.list_workers(live_only=True)]
+                 == ["local-0"], 30, "local-0 registered again")
+        rows = {w.worker_id: w for w in store.list_workers()}
+        assert coordinator.worker_processes() == 1
+    gone, back = rows["gone-1"], rows["local-0"]
+    assert gone.left_at is not None and gone.left_at >= started
+    assert (gone.joined_at, gone.evaluations, gone.throughput) == (10.0, 50, 1.0)
+    assert back.left_at is None and back.joined_at >= started and back.evaluations == 0

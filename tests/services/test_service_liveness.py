@@ -151,6 +151,43 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
     assert evaluated > 0 and counted[drained] == evaluated  # none of its work lost
 
 
+def test_the_next_up_shows_a_killed_ups_workers_gone(tmp_path: Path) -> None:
+    """kill -9 of up's whole process group writes no left_at: its worker's row stays open.
+    The next `up` on the same SQLite file closes it as it starts, so GET /api/workers shows
+    that worker gone, not live for ever."""
+    first = Up(tmp_path, "--workers", "1")
+    try:
+        wait_for(lambda: first.workers()["live_processes"] == 1
+                 and len(first.workers()["workers"]) == 1, 300, "the local worker's row")
+        (before,) = first.workers()["workers"]
+        os.killpg(first.proc.pid, signal.SIGKILL)
+        first.proc.wait(10)
+        killed = time.time()
+    finally:
+        first.close()
+    wait_for(lambda: not _group_alive(first.proc.pid), 20, "every process of up to end")
+    assert _rows(first.db, "SELECT worker_id, left_at FROM workers") == [
+        (before["worker_id"], None)]  # as the killed coordinator left it
+    second = Up(tmp_path, "--workers", "0")
+    try:
+        seen = second.workers()
+        live = second.http.get("/api/workers?live=true").json()
+    finally:
+        second.close()
+    (after,) = seen["workers"]
+    assert after["worker_id"] == before["worker_id"] and after["live"] is False
+    assert after["left_at"] >= killed and after["joined_at"] == before["joined_at"]
+    assert seen["live_processes"] == 0 and live["workers"] == []
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 def test_processes_auto_is_one_per_free_core() -> None:
     import typer
 

@@ -445,6 +445,22 @@ def test_workers_upsert_and_live_only(store: Store) -> None:
     assert store.list_workers()[0] == WorkerRecord("w1", "hostA", 2, 10.0, 50.0, 400, 10.0)
 
 
+def test_close_open_workers_sets_left_at_on_the_open_rows_only(store: Store) -> None:
+    """What a starting coordinator does to the rows a killed one left open."""
+    store.upsert_worker(WorkerRecord("w2", "hostB", 4, 20.0, None, 80, 4.0))
+    store.upsert_worker(WorkerRecord("w1", "hostA", 2, 10.0, 50.0, 400, 10.0))
+    store.upsert_worker(WorkerRecord("w3", "hostC", 1, 30.0, None, 0, 0.0))
+    assert store.close_open_workers(99.5) == ["w2", "w3"]
+    assert store.list_workers() == [WorkerRecord("w1", "hostA", 2, 10.0, 50.0, 400, 10.0),
+                                    WorkerRecord("w2", "hostB", 4, 20.0, 99.5, 80, 4.0),
+                                    WorkerRecord("w3", "hostC", 1, 30.0, 99.5, 0, 0.0)]
+    assert store.list_workers(live_only=True) == []
+    assert store.close_open_workers(120.0) == []  # nothing open: nothing changes
+    assert [w.left_at for w in store.list_workers()] == [50.0, 99.5, 99.5]
+    store.upsert_worker(WorkerRecord("w3", "hostC", 1, 130.0, None, 0, 0.0))  # it is back
+    assert [w.worker_id for w in store.list_workers(live_only=True)] == ["w3"]
+
+
 def test_concurrent_writers_in_one_process(store: Store) -> None:
     """The coordinator's threads (run loops, API) share one store."""
     run_ids = [f"t{k}" for k in range(4)]
