@@ -57,6 +57,11 @@ log = logging.getLogger("plumeforge.worker")
 _MAX_ERROR = 4096  # characters of an evaluation error sent back (the message's limit)
 _SEND_RETRY_S = 300.0  # how long a result is retried while the router is away
 _SEND_RETRY_STOPPING_S = 3.0  # ... once the worker is stopping: an exit never hangs on it
+# the least a hand-in waits for its answer, past the stop deadline too: a busy coordinator
+# answers within it, and where no coordinator is, a query ends at once with no reply
+_SEND_WAIT_MIN_S = 1.0
+# the error reply Zenoh itself gives a query that no one answered in time: not a refusal
+_ZENOH_TIMEOUT = "Timeout"
 
 
 class ZenohLink:
@@ -70,12 +75,17 @@ class ZenohLink:
         self.token = self.session.liveliness().declare_token(keys.worker(worker_id))
 
     def query(self, key: str, payload: bytes, timeout: float) -> list[Reply]:
+        """The coordinator's replies; none when no one answered within `timeout` (Zenoh's
+        own "Timeout" error replies are left out: the query may or may not have reached a
+        coordinator, which has refused nothing)."""
         out = []
         for reply in self.session.get(key, payload=payload, timeout=timeout):
             if reply.ok is not None:
                 out.append(Reply(ok=reply.ok.payload.to_bytes()))
             elif reply.err is not None:
-                out.append(Reply(err=reply.err.payload.to_bytes().decode(errors="replace")))
+                text = reply.err.payload.to_bytes().decode(errors="replace")
+                if text != _ZENOH_TIMEOUT:
+                    out.append(Reply(err=text))
         return out
 
     def close(self) -> None:
@@ -105,6 +115,8 @@ class Worker:
         self._riders_lock = threading.Lock()
         self.stopping = threading.Event()
         self._stop_by: float | None = None  # monotonic time the last sends give up at
+        self._sending: ResultMessage | None = None  # the one the sender is delivering
+        self.unanswered: list[ResultMessage] = []  # given up with no answer from anyone
         self.evaluations = 0
         self.link = link(self.worker_id)
 
@@ -152,15 +164,21 @@ class Worker:
             message = self.outbox.get()
             if message is None:
                 return
+            self._sending = message
             self._deliver(message)
+            self._sending = None
 
     def _deliver(self, message: ResultMessage) -> bool:
-        """Send one result until the coordinator answers; True if it took it.
+        """Send one result until a coordinator answers; True if one did (it took the
+        result, ignored it or refused it: a resend would get the same answer).
 
-        Retried every 0.5 s while no answer comes (the router is away), for 5
-        minutes; once the worker is stopping, only until 3 s after the stop
-        began: a coordinator that is gone cannot take it, and the job is run
-        again elsewhere anyway.
+        Retried every 0.5 s while no answer comes (the router or the coordinator is
+        away), for 5 minutes; once the worker is stopping, only until 3 s after the
+        stop began: a coordinator that is gone cannot take it, and the job is run again
+        elsewhere anyway. A result given up so is kept in :attr:`unanswered`: no one
+        said it arrived, though a coordinator may have taken it (an answer lost on the
+        way, a poll it rode on whose reply never came), so a stopping worker reports it
+        as not acknowledged, not as lost (:meth:`run`).
         """
         data = encode(message)
         give_up = time.monotonic() + _SEND_RETRY_S
@@ -168,21 +186,41 @@ class Worker:
             if self._stop_by is not None:
                 give_up = min(give_up, self._stop_by)
             try:
-                wait = max(0.1, min(10.0, give_up - time.monotonic()))
+                wait = max(_SEND_WAIT_MIN_S, min(10.0, give_up - time.monotonic()))
                 replies = self.link.query(self.keys.result, data, wait)
                 if any(r.ok is not None for r in replies):
                     return True
                 refusals = [r.err for r in replies if r.err is not None]
                 if refusals:  # the coordinator read it and refused it: so would a resend
                     log.error("result for job %s refused: %s", message.job_id, refusals[0])
-                    return False
+                    return True
             except Exception as err:
                 log.warning("result send failed (%s)", err)
             if time.monotonic() >= give_up:
-                log.error("gave up the result for job %s: no coordinator answered",
-                          message.job_id)
+                self.unanswered.append(message)
+                if not self.stopping.is_set():  # a stopping worker says it once, at its end
+                    log.warning("no coordinator answered the %s for job %s within %.0f s: "
+                                "not sent again (the job's lease runs out and it is "
+                                "evaluated again)", _kind(message), message.job_id,
+                                _SEND_RETRY_S)
                 return False
             time.sleep(0.5)
+
+    def _not_acknowledged(self, sender: threading.Thread) -> list[ResultMessage]:
+        """What a stopping worker sent no coordinator acknowledged: given up, or still in
+        the sender's hands when it was no longer waited for."""
+        left = list(self.unanswered)
+        if sender.is_alive():
+            if self._sending is not None:
+                left.append(self._sending)
+            while True:
+                try:
+                    message = self.outbox.get_nowait()
+                except queue.Empty:
+                    break
+                if message is not None:
+                    left.append(message)
+        return left
 
     def _release(self, job: JobMessage) -> None:
         self.outbox.put(ResultMessage(job_id=job.job_id, attempt=job.attempt,
@@ -249,8 +287,28 @@ class Worker:
                 break
         self.outbox.put(None)
         sender.join(timeout=_SEND_RETRY_STOPPING_S + 10)
+        left = self._not_acknowledged(sender)
+        if left:  # nothing to say when every result and release had its answer
+            log.warning("stopping: no coordinator acknowledged %s (a coordinator may have "
+                        "taken some before it went; a job it did not take is evaluated "
+                        "again)", _listed(left))
         self.link.close()
         log.info("worker %s stopped after %d evaluations", self.worker_id, self.evaluations)
+
+
+def _kind(message: ResultMessage) -> str:
+    return "release" if message.released else "result"
+
+
+def _listed(messages: list[ResultMessage]) -> str:
+    """``2 result(s) (jobs a, b) and 1 release(s) (job c)``, for a log line."""
+    parts = []
+    for kind in ("result", "release"):
+        jobs = [m.job_id for m in messages if _kind(m) == kind]
+        if jobs:
+            parts.append(f"{len(jobs)} {kind}(s) (job{'s' if len(jobs) > 1 else ''} "
+                         f"{', '.join(jobs)})")
+    return " and ".join(parts)
 
 
 def batch_scheduling() -> bool:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import sqlite3
 import threading
@@ -174,7 +175,9 @@ def _rows(db: Path, sql: str) -> list[tuple[Any, ...]]:
 def test_a_worker_exits_promptly_on_sigterm_when_the_coordinator_is_gone(
         tmp_path: Path) -> None:
     """kill -9 of `up` (and its router) mid-job, then SIGTERM: the worker finishes its job,
-    gives its results up after a short retry, and exits 0 well before 20 s."""
+    stops retrying its results after a short while, and exits 0 well before 20 s, saying
+    once, at WARNING, which of them no coordinator acknowledged (no ERROR: nothing was
+    refused, and a result that went out may have been taken)."""
     stack = Up(tmp_path, "--workers", "0")
     worker = spawn("worker", "--connect", stack.endpoint, "--processes", "1",
                    log=tmp_path / "worker")
@@ -189,4 +192,10 @@ def test_a_worker_exits_promptly_on_sigterm_when_the_coordinator_is_gone(
     finally:
         stop(worker)
         stack.close()
-    assert "gave up the result" in (tmp_path / "worker.err").read_text()
+    log = (tmp_path / "worker.err").read_text()
+    (line,) = [x for x in log.splitlines() if "no coordinator acknowledged" in x]
+    # the job in hand at least (one finished before the SIGTERM too, a prefetched one's
+    # release, as timing has it)
+    assert re.search(r" WARNING stopping: no coordinator acknowledged [1-9]\d* result\(s\) "
+                     r"\(jobs? [^)]+\)", line), log
+    assert " ERROR " not in log and "gave up" not in log, log

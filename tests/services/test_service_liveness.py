@@ -147,6 +147,8 @@ def test_a_worker_drains_on_sigterm(tmp_path: Path, reference: list[float]) -> N
     log = (tmp_path / "first.err").read_text()
     stopped = [line for line in log.splitlines() if "stopped after" in line]
     assert len(stopped) == 1, log[-2000:]
+    # every result and release was acknowledged: nothing to warn of, no error
+    assert not [x for x in log.splitlines() if " WARNING " in x or " ERROR " in x], log
     evaluated = int(stopped[0].split("stopped after ")[1].split()[0])
     assert evaluated > 0 and counted[drained] == evaluated  # none of its work lost
 

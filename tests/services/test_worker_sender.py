@@ -51,3 +51,29 @@ def test_a_refused_result_is_not_resent_and_an_accepted_one_ends_its_retries() -
             queryable.undeclare()
     assert not alive
     assert queries == ["refused.1", "accepted.1", "refused.2"]
+
+
+def test_a_query_no_one_answers_in_time_gets_no_reply_not_a_refusal() -> None:
+    """Zenoh ends a query that times out with its own error reply ("Timeout"). The link
+    leaves it out (common.wire.Link: no reply when nobody answered): the query may have
+    reached a coordinator, which refused nothing, so the sender treats it as unanswered
+    (retried, or reported as not acknowledged) instead of logging a refusal."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    keys = Keys()
+    held: list[zenoh.Query] = []  # answered too late: after the worker's timeout
+
+    with zenoh.open(session_config(router_config(endpoint))) as router:
+        queryable = router.declare_queryable(keys.result, zenoh.handlers.Callback(
+            held.append, indirect=False))
+        link = ZenohLink(endpoint, keys, "w-1")
+        try:
+            t0 = time.monotonic()
+            replies = link.query(keys.result, b"{}", 0.3)
+            waited = time.monotonic() - t0
+        finally:
+            for query in held:
+                query.drop()
+            link.close()
+            queryable.undeclare()
+    assert len(held) == 1 and replies == []
+    assert 0.3 <= waited < 2.0
