@@ -250,11 +250,19 @@ class Coordinator:
 
     def quarantine(self, worker_id: str, why: str) -> None:
         """A worker handed in a wrong result: it gets no job again, and every result it
-        handed in for a generation still open is evaluated again by the others."""
+        handed in for a generation still open is evaluated again by the others. Those
+        results no longer count as its evaluations (they reach no population: over a
+        finished run the workers' counts still add up to the evaluated individuals); its
+        row is written at once, before the event that makes a client read it again."""
         first = self.dispatcher.quarantine(worker_id, why)
         with self._lock:
             loops = list(self._loops.values())
         again = sum(loop.forget_worker(worker_id) for loop in loops)
+        self.count_evaluations(worker_id, -again)
+        with self._lock:
+            known = worker_id in self._workers
+        if known:
+            self._save_workers([worker_id])
         if first:
             log.warning("worker %s quarantined: %s", worker_id, why)
         self._event("worker_quarantined", {"worker_id": worker_id, "why": why,

@@ -1,14 +1,17 @@
 """Workers that hold genuine jobs and hand in wrong results, as processes on the real Zenoh
 path (`plumeforge up`, uvicorn, SQLite): each is caught in the generation it lies in, is
-shown quarantined in GET /api/workers, and the run ends with exactly the numbers of an
-undisturbed run. The coordinator's default policy (every new best checked, 2 % of the
-rest) is the one under test."""
+shown quarantined in GET /api/workers with none of its dropped results counted as its
+evaluations, and the run ends with exactly the numbers of an undisturbed run. The
+coordinator's default policy (every new best checked, 2 % of the rest) is the one under
+test."""
 
 from __future__ import annotations
 
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -17,6 +20,7 @@ from common.evolution import method_of, population_sha256
 from services.store import open_store
 from tests.services.procs import (
     Up,
+    cache_hits_per_generation,
     local_reference,
     spawn,
     stop,
@@ -32,6 +36,15 @@ def _wrong_worker(kind: str, endpoint: str, log: Path) -> subprocess.Popen[bytes
     err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
     return subprocess.Popen([sys.executable, "-m", "tests.services.wrong_workers", kind,
                              endpoint], stdout=out, stderr=err, start_new_session=True)
+
+
+def _counts(up: Up) -> dict[str, int]:
+    return {w["worker_id"]: w["evaluations"] for w in up.workers()["workers"]}
+
+
+def _rows(db: Path, sql: str) -> list[tuple[Any, ...]]:
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+        return list(con.execute(sql).fetchall())
 
 
 def _quarantined(up: Up) -> dict[str, str]:
@@ -69,8 +82,13 @@ def test_dishonest_and_garbage_workers_are_quarantined_and_the_run_is_unchanged(
         assert workers["verified"]["mismatches"] >= 2 and workers["verified"]["checked"] >= 3
         trusted = [w["worker_id"] for w in workers["workers"] if w["live"] and not w["quarantined"]]
         assert len(trusted) == 1
-        wait_for(lambda: {w["worker_id"]: w["evaluations"] for w in up.workers()["workers"]}[
-            trusted[0]] > 0, 30, "the honest worker's evaluations saved")  # every 2 s
+        # the quarantined workers' results were all dropped, so none counts as theirs: the
+        # honest worker's count is every evaluation of the run (the cache answered the rest)
+        ((individuals,),) = _rows(up.db, "SELECT COUNT(*) FROM individuals")
+        evaluated = individuals - sum(cache_hits_per_generation(up.db).values())
+        wait_for(lambda: _counts(up)[trusted[0]] == evaluated, 30,
+                 "the honest worker's evaluations saved")  # every 2 s
+        assert _counts(up) == {**{worker_id: 0 for worker_id in caught}, trusted[0]: evaluated}
     finally:
         for p in procs:
             stop(p)

@@ -112,6 +112,12 @@ def test_a_lying_worker_is_quarantined_in_its_first_generation_and_the_run_is_un
         # within one generation: it was caught in generation 0, the first it worked in
         assert "of generation 0" in caught[0]["why"]
         assert coordinator.snapshot()["verified"]["mismatches"] >= 1
+        # the liar's dropped results are not its evaluations: the honest workers' counts
+        # add up to the individuals evaluated (those the evaluation cache did not answer)
+        counts = {k: w["evaluations"] for k, w in coordinator.snapshot()["workers"].items()}
+        evaluated = sum(g.evaluations - g.extra.get("cache_hits", 0) for g in gens)
+        assert counts["local-0"] == 0 and sum(counts.values()) == evaluated, counts
+        assert {w.worker_id: w.evaluations for w in store.list_workers()}["local-0"] == 0
     finally:
         workers.stop()
         coordinator.close()
