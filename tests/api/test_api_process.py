@@ -222,8 +222,9 @@ def test_up_exits_non_zero_when_its_api_process_cannot_be_started_again(
     next `up` to resume), nothing of it left running."""
     with running_stack(tmp_path) as stack:
         with stack.client() as client:
-            run_id = client.post("/api/runs", json=experiment(generations=400)).json()[
-                "run_id"]
+            # long enough to be going when up gives up, 10 to 15 s after the kill
+            run_id = client.post("/api/runs", json=experiment(
+                population=60, evaluations=3, generations=2000)).json()["run_id"]
             _wait_generations(client, run_id, 1)
         api = _api_process(stack.proc.pid)
         assert api is not None
@@ -249,7 +250,7 @@ def test_up_exits_non_zero_when_its_api_process_cannot_be_started_again(
     with sqlite3.connect(f"file:{stack.db}?mode=ro", uri=True) as con:
         ((status, done),) = con.execute("SELECT status, generations_done FROM runs "
                                         "WHERE run_id = ?", (run_id,)).fetchall()
-    assert status == "running" and 1 <= done < 400
+    assert status == "running" and 1 <= done < 2000
     assert _group_gone(stack.proc.pid), "a process of up outlived it"
 
 
