@@ -116,7 +116,7 @@ class Worker:
         self.stopping = threading.Event()
         self._stop_by: float | None = None  # monotonic time the last sends give up at
         self._sending: ResultMessage | None = None  # the one the sender is delivering
-        self.unanswered: list[ResultMessage] = []  # given up with no answer from anyone
+        self.unanswered: list[ResultMessage] = []  # given up stopping, no one answered
         self.evaluations = 0
         self.link = link(self.worker_id)
 
@@ -175,10 +175,11 @@ class Worker:
         Retried every 0.5 s while no answer comes (the router or the coordinator is
         away), for 5 minutes; once the worker is stopping, only until 3 s after the
         stop began: a coordinator that is gone cannot take it, and the job is run again
-        elsewhere anyway. A result given up so is kept in :attr:`unanswered`: no one
-        said it arrived, though a coordinator may have taken it (an answer lost on the
-        way, a poll it rode on whose reply never came), so a stopping worker reports it
-        as not acknowledged, not as lost (:meth:`run`).
+        elsewhere anyway. No one said such a result arrived, though a coordinator may
+        have taken it (an answer lost on the way, a poll it rode on whose reply never
+        came): given up while running, it is logged as unanswered; given up stopping, it
+        is kept in :attr:`unanswered`, which :meth:`run` reports once at its end, as not
+        acknowledged rather than lost.
         """
         data = encode(message)
         give_up = time.monotonic() + _SEND_RETRY_S
@@ -197,8 +198,9 @@ class Worker:
             except Exception as err:
                 log.warning("result send failed (%s)", err)
             if time.monotonic() >= give_up:
-                self.unanswered.append(message)
-                if not self.stopping.is_set():  # a stopping worker says it once, at its end
+                if self.stopping.is_set():  # said once, at the worker's end (run)
+                    self.unanswered.append(message)
+                else:
                     log.warning("no coordinator answered the %s for job %s within %.0f s: "
                                 "not sent again (the job's lease runs out and it is "
                                 "evaluated again)", _kind(message), message.job_id,
