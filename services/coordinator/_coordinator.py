@@ -81,6 +81,7 @@ class Coordinator:
         self.gate = Gate(self.dispatcher, hold_s, on_hello=self._hello, on_joined=self._joined,
                          on_left=self._left, grace_s=grace_s, gone=self._gone)
         self.transport = transport
+        self._close_dead_workers()  # before a worker can reach this coordinator
         transport.open(self.gate)
         self._stop = threading.Event()
         self._flusher = threading.Thread(target=self._flush_workers, name="workers",
@@ -91,6 +92,17 @@ class Coordinator:
         self._evaluations = 0
 
     # -- lifecycle --------------------------------------------------------------------
+    def _close_dead_workers(self) -> None:
+        """Close the worker rows a previous coordinator left open (it was killed, or its
+        machine went down, before its close wrote their `left_at`): they are not this
+        coordinator's workers. A worker still running reaches this one with its next poll
+        and registers under its id again (:meth:`_register`): its row is then open, with
+        this coordinator's joined_at and counts."""
+        closed = self.store.close_open_workers(time.time())
+        if closed:
+            log.warning("closed %d worker row(s) left open by a coordinator that did not "
+                        "stop: %s", len(closed), ", ".join(closed))
+
     def start(self) -> list[str]:
         """Resume every run left queued or running by a previous coordinator."""
         # Each generation allocates ~10^5 short-lived objects (payloads, messages,
@@ -288,12 +300,19 @@ class Coordinator:
     def quarantine(self, worker_id: str, why: str) -> None:
         """A worker handed in a wrong result: it gets no job again, and none of its
         unchecked results stays in a run (RunLoop.forget_worker: evaluated again, or the
-        run taken back to before them)."""
+        run taken back to before them). Those results no longer count as its
+        evaluations; its row is written at once, before the event that makes a client
+        read it again."""
         if not self.dispatcher.quarantine(worker_id, why):
             return  # caught before: its results were forgotten then
         with self._lock:
             loops = list(self._loops.values())
         again = sum(loop.forget_worker(worker_id) for loop in loops)
+        self.count_evaluations(worker_id, -again)
+        with self._lock:
+            known = worker_id in self._workers
+        if known:
+            self._save_workers([worker_id])
         log.warning("worker %s quarantined: %s", worker_id, why)
         self._event("worker_quarantined", {"worker_id": worker_id, "why": why,
                                            "evaluated_again": again})

@@ -10,6 +10,7 @@ with the same seeds, hence the same numbers). Every store call goes through a
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import logging
 import math
@@ -96,6 +97,7 @@ class _Collector:
         self.workers: dict[int, str] = {}  # index -> the worker whose result it is
         self.checking: dict[int, tuple[ItemResult, str]] = {}  # awaiting the verifier
         self.verified: set[int] = set()  # indices whose result the verifier checked
+        self.dropped: set[str] = set()  # workers whose results no longer count
         self.failure = ""  # why a job failed for good
         self.cond = threading.Condition()
         self.verifier = verifier
@@ -108,6 +110,8 @@ class _Collector:
         payloads = {it.index: it for it in job.message.items}
         m, worker_id = job.message, message.worker_id
         with self.cond:
+            if worker_id in self.dropped:  # quarantined while its result was on its way in
+                return
             for item in message.results:
                 if item.index in self.results or item.index in self.checking:
                     continue
@@ -150,6 +154,7 @@ class _Collector:
         with self.cond:
             if self.closed:
                 return []
+            self.dropped.add(worker_id)
             gone = sorted([i for i, w in self.workers.items() if w == worker_id]
                           + [i for i, (_, w) in self.checking.items() if w == worker_id])
             for i in gone:
@@ -230,6 +235,8 @@ class RunLoop(threading.Thread):
         # the run goes back to if that worker is caught lying (_rewind)
         self._unverified_since: dict[str, int] = {}
         self._rewind_to: int | None = None  # asked for by forget_worker, done by run()
+        # generation -> how many of its told results each worker handed in (this coordinator's)
+        self._told_by: dict[int, collections.Counter[str]] = {}
         self._writer: ThreadPoolExecutor
         self._method: Method  # built by the run's own thread (run())
         self._exp_json = exp.model_dump_json()
@@ -372,9 +379,9 @@ class RunLoop(threading.Thread):
     def forget_worker(self, worker_id: str) -> int:
         """`worker_id` was caught lying (services/coordinator/_verify.py): none of its
         unchecked results may stay in the run. When the open generation holds them all,
-        they are evaluated again, elsewhere (how many is returned); when a generation
-        already told does, the run goes back to the first such generation (a rewind,
-        done by the run's thread: 0 is returned)."""
+        they are evaluated again, elsewhere; when a generation already told does, the run
+        goes back to the first such generation (a rewind, done by the run's thread). How
+        many of its results the run drops either way."""
         with self._batch_lock:
             batch = self._batch
             since = self._unverified_since.get(worker_id)
@@ -383,7 +390,10 @@ class RunLoop(threading.Thread):
                 since = batch.generation  # complete, and being told
             if since is not None:
                 self._ask_rewind(since, worker_id)
-                return 0
+                told = sum(n[worker_id] for g, n in self._told_by.items() if g >= since)
+                open_ = 0 if batch is None or batch.generation in self._told_by else sum(
+                    w == worker_id for w in batch.collector.workers.values())
+                return told + open_
             if batch is None or self.stop_event.is_set():
                 return 0
             indices = batch.collector.drop_worker(worker_id)
@@ -398,10 +408,13 @@ class RunLoop(threading.Thread):
         return len(indices)
 
     def _told(self, batch: _Batch) -> None:
-        """Remember which workers' unchecked results generation `batch` tells."""
+        """Remember which workers' unchecked results generation `batch` tells, and how many
+        results of each it holds."""
         with self._batch_lock:
             for worker_id in batch.collector.unverified():
                 self._unverified_since.setdefault(worker_id, batch.generation)
+            self._told_by[batch.generation] = collections.Counter(
+                batch.collector.workers.values())
 
     def _ask_rewind(self, generation: int, worker_id: str) -> None:
         """Stop the loop so that run() takes the run back to `generation` (batch lock held)."""
@@ -447,6 +460,7 @@ class RunLoop(threading.Thread):
         with self._batch_lock:
             self._unverified_since = {w: g for w, g in self._unverified_since.items()
                                       if g < generation}
+            self._told_by = {g: n for g, n in self._told_by.items() if g < generation}
         log.warning("run %s went back to generation %d (%d generation(s) discarded)",
                     self.run_id, generation, dropped)
         self.on_event("run_rewound", {"run_id": self.run_id, "generation": generation,

@@ -148,6 +148,12 @@ def test_a_result_that_contradicts_its_metrics_quarantines_its_worker_at_once(
         assert "of generation 0" in caught[0]["why"] and "is not the mean" in caught[0]["why"]
         assert coordinator.verifier.counts()["checked"] == 0
         assert not [d for k, d in events if k == "run_rewound"]
+        # the liar's refused results are not its evaluations: the honest workers' counts
+        # add up to the individuals evaluated (those the evaluation cache did not answer)
+        counts = {k: w["evaluations"] for k, w in coordinator.snapshot()["workers"].items()}
+        evaluated = sum(g.evaluations - g.extra.get("cache_hits", 0) for g in gens)
+        assert counts["local-0"] == 0 and sum(counts.values()) == evaluated, counts
+        assert {w.worker_id: w.evaluations for w in store.list_workers()}["local-0"] == 0
     finally:
         workers.stop()
         coordinator.close()
@@ -174,6 +180,7 @@ def test_a_liar_caught_late_takes_the_run_back_and_it_ends_as_an_honest_run(
         events = _drain(queue)
         caught = [d for k, d in events if k == "worker_quarantined"]
         assert [d["worker_id"] for d in caught] == ["local-0"]
+        assert caught[0]["evaluated_again"] > 0  # its dropped results, no longer counted
         rewound = [d for k, d in events if k == "run_rewound"]
         assert len(rewound) == 1 and rewound[0]["discarded"] >= 1
         # it goes back to before the generation the lie was caught in
