@@ -193,9 +193,12 @@ def test_a_worker_exits_promptly_on_sigterm_when_the_coordinator_is_gone(
         stop(worker)
         stack.close()
     log = (tmp_path / "worker.err").read_text()
-    (line,) = [x for x in log.splitlines() if "no coordinator acknowledged" in x]
-    # the job in hand at least (one finished before the SIGTERM too, a prefetched one's
-    # release, as timing has it)
-    assert re.search(r" WARNING stopping: no coordinator acknowledged [1-9]\d* result\(s\) "
-                     r"\(jobs? [^)]+\)", line), log
+    # one line at most: the job in hand (one finished before the SIGTERM too, a prefetched
+    # one's release, as timing has it); none when the kill fell between an acknowledged
+    # job and the next one handed out (a window of milliseconds, wider on a loaded host)
+    lines = [x for x in log.splitlines() if "no coordinator acknowledged" in x]
+    assert len(lines) <= 1, log
+    for line in lines:
+        assert re.search(r" WARNING stopping: no coordinator acknowledged [1-9]\d* "
+                         r"result\(s\) \(jobs? [^)]+\)", line), log
     assert " ERROR " not in log and "gave up" not in log, log
