@@ -208,6 +208,15 @@ class Up:
         stop(self.proc)
 
 
+def api_serving(api_port: int) -> bool:
+    """Whether `up`'s API answers on `api_port` (its process starts from a fork server that
+    imports the API first: seconds after `up` itself)."""
+    try:
+        return httpx.get(f"http://127.0.0.1:{api_port}/api/health", timeout=5).is_success
+    except httpx.HTTPError:
+        return False
+
+
 def jobs_held(api_port: int, worker: subprocess.Popen[bytes]) -> int:
     """Jobs in flight on the evaluating process that `plumeforge worker` spawned."""
     (pid,) = [p for p in children(worker.pid) if is_worker(p)]

@@ -13,6 +13,7 @@ import pytest
 
 from services.store import open_store
 from tests.services.procs import (
+    api_serving,
     cache_hits_per_generation,
     committed_generations,
     free_port,
@@ -70,6 +71,7 @@ def test_worker_killed_mid_generation(tmp_path: Path) -> None:
     endpoint = f"tcp/127.0.0.1:{port}"
     up = spawn("up", "--workers", "0", "--db", str(db), "--zenoh", endpoint, "--submit",
                str(exp), "--exit-when-done", "--json", "--port", str(api), log=tmp_path / "up")
+    wait_for(lambda: api_serving(api), 120, "the API")  # before the run can start
     workers = [spawn("worker", "--connect", endpoint, "--processes", "1",
                      log=tmp_path / "worker0")]
     try:

@@ -27,6 +27,7 @@ import pytest
 from plumeforge.cli._client import sse_events
 from tests.services.procs import (
     Up,
+    api_serving,
     committed_generations,
     free_port,
     individuals_per_generation,
@@ -200,6 +201,7 @@ def test_a_failed_run_fails_up_and_resumes_from_its_last_commit(tmp_path: Path) 
     first = spawn("up", "--workers", "0", "--max-attempts", "1", "--db", str(db), "--zenoh",
                   zenoh, "--port", str(api), "--submit", str(exp), "--exit-when-done",
                   "--json", log=tmp_path / "up1")
+    wait_for(lambda: api_serving(api), 120, "the API")  # before the run can start
     worker = spawn("worker", "--connect", zenoh, "--processes", "1", log=tmp_path / "worker")
     try:
         wait_for(lambda: committed_generations(db) >= 2, 600, "two generations")
