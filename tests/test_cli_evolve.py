@@ -112,4 +112,4 @@ def test_a_gpinfotaxis_controller_validates_with_the_scenarios_ei_parameters() -
     assert 0.0 <= json.loads(default.output.splitlines()[-1])["success_rate"] <= 1.0
     missing = cli.invoke(app, [*args, "--infotaxis", "ei_nowhere"])
     assert missing.exit_code == 2 and "--infotaxis" in missing.output
-    assert "'ei_nowhere' not found" in missing.output
+    assert "unknown Infotaxis parameters file 'ei_nowhere'" in missing.output

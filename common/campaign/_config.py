@@ -39,7 +39,9 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from common.config import (
+    LOCAL_CONFIGS,
     ConfigError,
+    ConfigSource,
     ExperimentConfig,
     format_validation_error,
     load_experiment,
@@ -186,10 +188,11 @@ class CampaignConfig(CampaignFields):
         return METRICS
 
 
-    def frozen(self) -> CampaignConfig:
+    def frozen(self, configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
         """The campaign with its base experiment written out (what a report or the store
         keeps, so it does not depend on a bundled file later)."""
-        return self.model_copy(update={"base": self.base_experiment().model_dump(mode="json")})
+        return self.model_copy(update={
+            "base": self.base_experiment(configs).model_dump(mode="json")})
 
     def _check_transfers(self) -> None:
         for factor, transfers in self.transfers.items():
@@ -213,10 +216,12 @@ class CampaignConfig(CampaignFields):
         """The factor's levels: the evolved ones, then its transfers."""
         return self._evolved_labels(factor) + list(self.transfers.get(factor, {}))
 
-    def cells(self, base: ExperimentConfig | None = None) -> list[CampaignCell]:
+    def cells(self, base: ExperimentConfig | None = None,
+              configs: ConfigSource = LOCAL_CONFIGS) -> list[CampaignCell]:
         """Every evolved cell, factors varying slowest-first in their order, then every
-        transfer cell; each validated."""
-        base_exp = base if base is not None else self.base_experiment()
+        transfer cell; each validated (the base, and each cell's params_file, found by
+        `configs`)."""
+        base_exp = base if base is not None else self.base_experiment(configs)
         start = {**base_exp.model_dump(), **self.set}
         cells = []
         for index, combo in enumerate(itertools.product(*(self._overlays(f)
@@ -226,10 +231,12 @@ class CampaignConfig(CampaignFields):
             data = start
             for _, overlay in combo:
                 data = _merged(data, overlay)
-            cells.append(CampaignCell(index, labels, _validated(self, index, labels, data)))
-        return cells + self._transfer_cells(cells)
+            cells.append(CampaignCell(index, labels,
+                                      _validated(self, index, labels, data, configs)))
+        return cells + self._transfer_cells(cells, configs)
 
-    def _transfer_cells(self, evolved: list[CampaignCell]) -> list[CampaignCell]:
+    def _transfer_cells(self, evolved: list[CampaignCell],
+                        configs: ConfigSource) -> list[CampaignCell]:
         out: list[CampaignCell] = []
         for factor, transfers in self.transfers.items():
             for label, transfer in transfers.items():
@@ -238,14 +245,19 @@ class CampaignConfig(CampaignFields):
                     labels = {**source.labels, factor: label}
                     data = _merged(source.experiment.model_dump(), transfer.set)
                     out.append(CampaignCell(index, labels,
-                                            _validated(self, index, labels, data),
+                                            _validated(self, index, labels, data, configs),
                                             source=source.index))
         return out
 
-    def base_experiment(self) -> ExperimentConfig:
+    def base_experiment(self, configs: ConfigSource = LOCAL_CONFIGS) -> ExperimentConfig:
+        """The base experiment: a config `configs` finds by name (or path, locally), or the
+        mapping given."""
         if isinstance(self.base, str):
-            return load_experiment(self.base)
-        return parse_experiment(self.base, f"campaign {self.name}: base")
+            try:
+                return load_experiment(self.base, configs)
+            except ConfigError as err:
+                raise ConfigError(f"campaign {self.name}: base: {err}") from None
+        return parse_experiment(self.base, f"campaign {self.name}: base", configs)
 
     def _overlays(self, factor: str) -> Iterator[tuple[str, dict[str, Any]]]:
         levels = self.factors[factor]
@@ -325,7 +337,7 @@ def _filled(value: Any, fields: Mapping[str, Any]) -> Any:
 
 
 def _validated(campaign: CampaignConfig, index: int, labels: Mapping[str, str],
-               data: dict[str, Any]) -> ExperimentConfig:
+               data: dict[str, Any], configs: ConfigSource) -> ExperimentConfig:
     where = f"campaign {campaign.name}, cell {index} ({', '.join(labels.values())})"
     data = {**_filled({k: v for k, v in data.items() if k != "description"}, data),
             "name": f"{campaign.name}-c{index}", "seed": campaign.first_seed,
@@ -334,21 +346,25 @@ def _validated(campaign: CampaignConfig, index: int, labels: Mapping[str, str],
     infotaxis = data.get("infotaxis")
     if isinstance(infotaxis, dict) and infotaxis.get("params_file"):
         data["infotaxis"] = {**infotaxis, "df": None, "r": None, "tau": None}
-    return parse_experiment(data, where)
+    return parse_experiment(data, where, configs)
 
 
-def parse_campaign(data: Any, source: str = "<campaign>") -> CampaignConfig:
+def parse_campaign(data: Any, source: str = "<campaign>",
+                   configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
     """A campaign from a mapping; ConfigError naming `source` and every bad field (its
-    cells are expanded and validated too, so a bad level fails here, not mid-campaign)."""
+    cells are expanded and validated too, so a bad level fails here, not mid-campaign; the
+    base and each params_file found by `configs`)."""
     try:
         campaign = CampaignConfig.model_validate(data)
     except ValidationError as err:
         raise ConfigError(format_validation_error(err, source)) from None
-    campaign.cells()
+    campaign.cells(configs=configs)
     return campaign
 
 
-def load_campaign(name_or_path: str | Path) -> CampaignConfig:
-    """A bundled campaign by name (configs/campaigns/NAME.yaml) or any YAML file by path."""
-    path, data = read_yaml_config(name_or_path, "campaigns")
-    return parse_campaign(data, str(path))
+def load_campaign(name_or_path: str | Path,
+                  configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
+    """A bundled campaign by name (configs/campaigns/NAME.yaml) or any YAML file by path
+    (LOCAL_CONFIGS; `configs` says what else)."""
+    shown, data = read_yaml_config(name_or_path, "campaigns", configs)
+    return parse_campaign(data, shown, configs)

@@ -30,8 +30,8 @@ def parse_any_campaign(data: Any, source: str = "<campaign>") -> AnyCampaign:
 
 def load_any_campaign(name_or_path: str | Path) -> AnyCampaign:
     """A bundled campaign by name (configs/campaigns/NAME.yaml) or a YAML file, any kind."""
-    path, data = read_yaml_config(name_or_path, "campaigns")
-    return parse_any_campaign(data, str(path))
+    shown, data = read_yaml_config(name_or_path, "campaigns")
+    return parse_any_campaign(data, shown)
 
 
 STATISTICS_FIELDS = ("compare", "alpha", "normality", "wilcoxon")

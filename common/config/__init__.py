@@ -33,12 +33,15 @@ from common.config._loading import (
     with_overrides,
 )
 from common.config._paths import ConfigError, bundled_files, configs_dir
+from common.config._sources import LOCAL_CONFIGS, ConfigSource
 
 __all__ = [
     "INFOTAXIS_PARAMS_FORMAT",
+    "LOCAL_CONFIGS",
     "ArenaConfig",
     "CircleObstacle",
     "ConfigError",
+    "ConfigSource",
     "EnvironmentConfig",
     "ExperimentConfig",
     "FilamentConfig",

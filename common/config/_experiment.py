@@ -14,16 +14,23 @@ Defaults are the thesis's (Table 4.2; F2 with 3 evaluations, thesis 4.2.1).
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
 from common.config._environment import _Model
-from common.config._paths import ConfigError, configs_dir
+from common.config._paths import ConfigError
+from common.config._sources import LOCAL_CONFIGS, ConfigSource
 
-__all__ = ["INFOTAXIS_PARAMS_FORMAT", "ExperimentConfig", "InfotaxisSettings", "method_names",
-           "read_infotaxis_params", "register_method_name", "resolve_params_file"]
+__all__ = [
+    "INFOTAXIS_PARAMS_FORMAT",
+    "ExperimentConfig",
+    "InfotaxisSettings",
+    "method_names",
+    "read_infotaxis_params",
+    "register_method_name",
+    "resolve_params_file",
+]
 
 INFOTAXIS_PARAMS_FORMAT = "plumeforge.infotaxis-params/1"
 Positive = Annotated[float, Field(gt=0)]
@@ -44,35 +51,44 @@ def method_names() -> list[str]:
     return list(_METHOD_NAMES)
 
 
-def read_infotaxis_params(name_or_path: str) -> dict[str, Any]:
-    """A best-parameters file (JSON, docs/infotaxis.md): a path, or a bundled name.
-
-    Bundled names are files of configs/infotaxis (``ei_stable_corner``).
-    """
-    path = Path(name_or_path)
-    if not path.is_file() and not path.suffix:
-        path = configs_dir("infotaxis") / f"{name_or_path}.json"
-    if not path.is_file():
-        raise ConfigError(f"Infotaxis parameters file {name_or_path!r} not found (a path, or "
-                          "a name in configs/infotaxis)")
-    data = json.loads(path.read_text())
+def read_infotaxis_params(name_or_path: str,
+                          configs: ConfigSource = LOCAL_CONFIGS) -> dict[str, Any]:
+    """A best-parameters file (JSON, docs/infotaxis.md): a bundled name (a file of
+    configs/infotaxis: ``ei_stable_corner``), a file of `configs`' dirs by name or, when
+    `configs` allows paths, a path. ConfigError saying what is wrong, never what the file
+    holds."""
+    label = "Infotaxis parameters file"
+    path = configs.find("infotaxis", name_or_path, ".json", label)
+    shown = str(path) if configs.allow_paths else repr(name_or_path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as err:  # its .doc is the whole text: never passed on
+        raise ConfigError(f"{label} {shown}: not JSON (line {err.lineno}, column "
+                          f"{err.colno}: {err.msg})") from None
+    except (OSError, UnicodeDecodeError):
+        raise ConfigError(f"{label} {shown}: cannot be read as UTF-8 text") from None
     if not isinstance(data, dict) or data.get("format") != INFOTAXIS_PARAMS_FORMAT:
-        raise ConfigError(f"{path}: not an Infotaxis parameters file (need \"format\": "
+        raise ConfigError(f"{shown}: not an Infotaxis parameters file (need \"format\": "
                           f"\"{INFOTAXIS_PARAMS_FORMAT}\")")
+    missing = [k for k in ("df", "r", "tau") if type(data.get(k)) not in (int, float)]
+    if missing:
+        raise ConfigError(f"{shown}: an Infotaxis parameters file without a number for "
+                          f"{', '.join(missing)}")
     return data
 
 
-def resolve_params_file(infotaxis: Any) -> Any:
+def resolve_params_file(infotaxis: Any, configs: ConfigSource = LOCAL_CONFIGS) -> Any:
     """An experiment's `infotaxis` mapping with df, r, tau read from its `params_file`
-    (when it names one and gives no df); anything else is returned as it is.
+    (when it names one and gives no df), found by `configs`; anything else is returned as
+    it is.
 
     Called where an experiment comes in (load_experiment / parse_experiment, and the
-    API's body), never by the model itself: validating an experiment does no I/O, and
-    the validated config (and the JSON sent to workers) carries the numbers.
+    API's run service), never by the model itself: validating an experiment does no I/O,
+    and the validated config (and the JSON sent to workers) carries the numbers.
     """
     if isinstance(infotaxis, dict) and infotaxis.get("params_file") and (
             infotaxis.get("df") is None):
-        found = read_infotaxis_params(str(infotaxis["params_file"]))
+        found = read_infotaxis_params(str(infotaxis["params_file"]), configs)
         return {**infotaxis, "df": found["df"], "r": found["r"], "tau": found["tau"]}
     return infotaxis
 

@@ -14,6 +14,7 @@ from pydantic import ValidationError
 from common.config._environment import EnvironmentConfig
 from common.config._experiment import ExperimentConfig, resolve_params_file
 from common.config._paths import ConfigError, bundled_files, configs_dir
+from common.config._sources import LOCAL_CONFIGS, ConfigSource
 
 __all__ = [
     "environment_names",
@@ -83,54 +84,70 @@ def with_overrides(config: EnvironmentConfig, overrides: Mapping[str, Any],
     return parse_environment(data, f"{config.name}+{source}")
 
 
-def read_yaml_config(name_or_path: str | Path, kind: str) -> tuple[Path, dict[str, Any]]:
-    """The mapping in a bundled config of `kind` (a folder of configs/: ``experiments``) by
-    name, or in a YAML file by path; its `name` defaults to the file's stem."""
-    path = Path(name_or_path)
-    label = kind.rstrip("s")
-    if not path.suffix:
-        path = configs_dir(kind) / f"{name_or_path}.yaml"
-        if not path.is_file():
-            bundled = ", ".join(p.stem for p in bundled_files(kind))
-            raise ConfigError(f"unknown {label} {str(name_or_path)!r}; bundled: {bundled}")
-    if not path.is_file():
-        raise ConfigError(f"{label} file {str(path)!r} does not exist")
-    data = copy.deepcopy(_parsed(path.resolve(), path.stat().st_mtime_ns, str(path)))
+def read_yaml_config(name_or_path: str | Path, kind: str,
+                     configs: ConfigSource = LOCAL_CONFIGS) -> tuple[str, dict[str, Any]]:
+    """The mapping in a config of `kind` (a folder of configs/: ``experiments``) that
+    `configs` finds: a bundled one by name, a file of its dirs by name, or (when it allows
+    paths) a YAML file by path; with how errors name it (its path, or over the API the name
+    given, so no error shows where the server keeps it). Its `name` defaults to the file's
+    stem."""
+    path = configs.find(kind, name_or_path, ".yaml", kind.rstrip("s"))
+    shown = str(path) if configs.allow_paths else repr(str(name_or_path))
+    try:
+        parsed = _parsed(path.resolve(), path.stat().st_mtime_ns)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{shown}: not valid YAML{_where(err, configs.allow_paths)}") from None
+    except (OSError, UnicodeDecodeError):
+        raise ConfigError(f"{shown}: cannot be read as UTF-8 text") from None
+    if not isinstance(parsed, dict):
+        raise ConfigError(f"{shown}: expected a mapping at the top level")
+    data = copy.deepcopy(parsed)
     data.setdefault("name", path.stem)
-    return path, data
+    return shown, data
+
+
+def _where(err: yaml.YAMLError, detailed: bool) -> str:
+    """Where a YAML file is wrong: yaml's own text (which quotes the lines around it) for a
+    local user; only the line, column and problem for a document that came over the API."""
+    if detailed:
+        return f": {err}"
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or "a syntax error"
+    return f" (line {mark.line + 1}, column {mark.column + 1}: {problem})" if mark else ""
 
 
 @lru_cache(maxsize=256)
-def _parsed(path: Path, mtime_ns: int, shown: str) -> dict[str, Any]:
-    """A YAML file's top-level mapping, parsed once per version of the file (its
-    modification time is in the key): a run's start, each API check and each verification
-    read the same environment, and a parse costs tens of ms."""
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{shown}: not valid YAML: {err}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{shown}: expected a mapping at the top level")
-    return data
+def _parsed(path: Path, mtime_ns: int) -> Any:
+    """A YAML file's content, parsed once per version of the file (its modification time is
+    in the key): a run's start, each API check and each verification read the same
+    environment, and a parse costs tens of ms."""
+    return yaml.safe_load(path.read_text(encoding="utf-8"))
 
 
 def load_environment(name_or_path: str | Path) -> EnvironmentConfig:
     """Load a bundled environment by name (``stable``) or any YAML file by path."""
-    path, data = read_yaml_config(name_or_path, "environments")
-    return parse_environment(data, str(path))
+    shown, data = read_yaml_config(name_or_path, "environments")
+    return parse_environment(data, shown)
 
 
-def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
-    """Load a bundled experiment by name (``quick``) or any YAML file by path."""
-    path, data = read_yaml_config(name_or_path, "experiments")
-    return parse_experiment(data, str(path))
+def load_experiment(name_or_path: str | Path,
+                    configs: ConfigSource = LOCAL_CONFIGS) -> ExperimentConfig:
+    """Load an experiment that `configs` finds: a bundled one by name (``quick``), or any
+    YAML file by path (LOCAL_CONFIGS); its params_file found the same way."""
+    shown, data = read_yaml_config(name_or_path, "experiments", configs)
+    return parse_experiment(data, shown, configs)
 
 
-def parse_experiment(data: Any, source: str = "<experiment>") -> ExperimentConfig:
+def parse_experiment(data: Any, source: str = "<experiment>",
+                     configs: ConfigSource = LOCAL_CONFIGS) -> ExperimentConfig:
     """An experiment from a mapping (a YAML file's, a client's), its `infotaxis.params_file`
-    read first; ConfigError naming `source` and every bad field."""
+    read first (found by `configs`); ConfigError naming `source` and every bad field."""
     if isinstance(data, dict) and "infotaxis" in data:
-        data = {**data, "infotaxis": resolve_params_file(data["infotaxis"])}
+        try:
+            infotaxis = resolve_params_file(data["infotaxis"], configs)
+        except ConfigError as err:
+            raise ConfigError(f"{source}: infotaxis.params_file: {err}") from None
+        data = {**data, "infotaxis": infotaxis}
     try:
         return ExperimentConfig.model_validate(data)
     except ValidationError as err:

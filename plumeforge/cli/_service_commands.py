@@ -78,11 +78,26 @@ def _progress(coordinator: Any, stop: threading.Event) -> None:
         coordinator.unsubscribe(events)
 
 
-def _api_settings(host: str | None, port: int | None) -> Any:
+def _api_settings(host: str | None, port: int | None, config_dirs: list[Path] | None,
+                  allowed_hosts: list[str] | None) -> Any:
+    """The API's Settings: the options given, else the PLUMEFORGE_* env vars; a bad value
+    is a usage error naming the option."""
+    from pydantic import ValidationError
+
     from services.api import Settings
 
-    given = {k: v for k, v in {"host": host, "port": port}.items() if v is not None}
-    return Settings(**given)  # type: ignore[arg-type]
+    hosts = [h.strip() for value in allowed_hosts or [] for h in value.split(",") if h.strip()]
+    given = {k: v for k, v in {"host": host, "port": port, "config_dirs": config_dirs or None,
+                               "allowed_hosts": hosts or None}.items() if v is not None}
+    try:
+        return Settings(**given)  # type: ignore[arg-type]
+    except ValidationError as err:
+        options = {"config_dirs": "--config-dir", "allowed_hosts": "--allowed-hosts",
+                   "host": "--host", "port": "--port"}
+        first = err.errors()[0]
+        field = str(first["loc"][0]) if first["loc"] else ""
+        raise typer.BadParameter(first["msg"].removeprefix("Value error, "),
+                                 param_hint=options.get(field, field)) from None
 
 
 def _start_api(coordinator: Any, campaigns: Any, own: Any, settings: Any, port: int | None,
@@ -162,6 +177,15 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             show_default="$PLUMEFORGE_PORT or 8000")] = None,
         no_api: Annotated[bool, typer.Option("--no-api", help="do not serve the REST API")]
         = False,
+        config_dir: Annotated[list[Path] | None, typer.Option(
+            "--config-dir", help="a directory whose files a submitted experiment or campaign "
+            "may name (by name, never by path; besides the bundled configs); repeatable",
+            show_default="$PLUMEFORGE_CONFIG_DIRS or none")] = None,
+        allowed_hosts: Annotated[list[str] | None, typer.Option(
+            "--allowed-hosts", help="host names the API answers for (the Host header; "
+            "comma-separated or repeated; '*' any)",
+            show_default="$PLUMEFORGE_ALLOWED_HOSTS, else the --host address (with "
+            "localhost when loopback; any for 0.0.0.0)")] = None,
         max_attempts: Annotated[int, typer.Option(
             "--max-attempts", min=1, max=1000,
             help="attempts a job gets (errors, lost workers, expired leases) before its "
@@ -191,7 +215,6 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
         from common.config import ConfigError, load_experiment
         from common.wire import Keys
         from plumeforge.api_process import ApiProcess
-        from services.api import Settings
         from services.campaigns import CAMPAIGN_CALLS, CampaignManager
         from services.coordinator import (
             COORDINATOR_CALLS,
@@ -212,7 +235,8 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
             experiments = [load_experiment(s) for s in submit or []]
         except ConfigError as err:
             raise typer.BadParameter(str(err), param_hint="--submit") from None
-        settings = None if no_api else _api_settings(host, port)
+        api_settings = _api_settings(host, port, config_dir, allowed_hosts)
+        settings = None if no_api else api_settings
         # the API in a process of its own (plumeforge/api_process.py), forked before any
         # thread starts; a memory store cannot be shared, so its API stays in this process
         rpc, own = None, None
@@ -236,7 +260,9 @@ def register(app: typer.Typer, bench: typer.Typer) -> None:
                                   grace_s=worker_grace)
         run_ids = coordinator.start()
         run_ids += [coordinator.submit(exp) for exp in experiments]
-        campaigns = CampaignManager(coordinator, Settings().campaign_concurrency)
+        # the campaigns came over the API: their names are found as the API finds them
+        campaigns = CampaignManager(coordinator, api_settings.campaign_concurrency,
+                                    configs=api_settings.configs)
         campaigns.start()  # every campaign left running goes on
         server = None if rpc is None else RpcServer(
             rpc, {"coordinator": (coordinator, COORDINATOR_CALLS),

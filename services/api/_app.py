@@ -16,6 +16,7 @@ from services.api._campaigns import CampaignService
 from services.api._catalog import Catalog
 from services.api._errors import install_error_handlers
 from services.api._events import EventHub
+from services.api._hosts import AllowedHosts
 from services.api._limits import BodyLimit
 from services.api._openapi import operation_id
 from services.api._routes_campaigns import router as campaigns_router
@@ -39,11 +40,16 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
 
     `campaigns` follows the campaigns (`plumeforge up` makes and starts one, so they go on
     without the API too); without it the app makes one and starts it with the app.
+
+    What a submitted experiment or campaign may name (a base, a params_file) is
+    ``settings.configs``: bundled configs and files of ``settings.config_dirs``, by name
+    only. Requests for another host than ``settings.hosts`` get a 400 (services.api._hosts).
     """
-    runs = RunService(coordinator, settings.max_run_evaluations)
+    runs = RunService(coordinator, settings.max_run_evaluations, settings.configs)
     validations = ValidationService(runs, settings.validation_threads)
     manager: CampaignManager | RemoteCampaigns = (
-        campaigns or CampaignManager(coordinator, settings.campaign_concurrency))
+        campaigns or CampaignManager(coordinator, settings.campaign_concurrency,
+                                     configs=settings.configs))
     hub = EventHub(coordinator)
 
     @asynccontextmanager
@@ -77,7 +83,8 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
     # Level 1, not starlette's 9: a 21 kB runs list takes 0.04 ms instead of 0.16 ms (34 kB
     # of generations: 0.05 instead of 0.45) for a body 14 % larger (1.5 kB instead of 1.35)
     app.add_middleware(GZipMiddleware, minimum_size=4096, compresslevel=1)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)  # outermost: first
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AllowedHosts, hosts=settings.hosts)  # outermost: first
     app.include_router(runs_router)
     app.include_router(campaigns_router)
     app.include_router(misc_router)

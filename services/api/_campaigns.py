@@ -1,9 +1,10 @@
 """The service layer of /api/campaigns: campaigns checked before they start, then read.
 
 A campaign is refused (422, naming the field) when its config does not validate,
-when it asks for more runs than ``max_campaign_runs``, or when one of its cells
-would be refused as a run (budget, scenario, engine: RunService.check), so nothing
-starts that cannot finish.
+when it asks for more runs than ``max_campaign_runs``, when its base or a params_file is
+not a config the server may read by name (bundled, or in a config dir; never a path),
+or when one of its cells would be refused as a run (budget, scenario, engine:
+RunService.check), so nothing starts that cannot finish.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from common.campaign import (
 from common.config import ConfigError
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
-from services.campaigns import CampaignManager, RemoteCampaigns, evolved_runs
+from services.campaigns import CampaignManager, RemoteCampaigns
 from services.store import CAMPAIGN_STATUSES, CampaignRecord, StoreError
 
 __all__ = ["CampaignService"]
@@ -40,8 +41,8 @@ class CampaignService:
 
     def create(self, body: Any) -> CampaignRecord:
         config = self._parsed(body)
-        cells = config.cells()
-        runs = evolved_runs(config)
+        cells = config.cells(configs=self.runs.configs)
+        runs = sum(c.source is None for c in cells) * config.trials
         if runs > self.max_runs:
             raise InvalidError(f"{runs // config.trials} evolved cells × {config.trials} "
                                f"trials = {runs} runs, over the limit of "
@@ -53,15 +54,14 @@ class CampaignService:
             except InvalidError as err:
                 err.errors[0]["msg"] = f"cell {cell.index} ({cell.label}): {err}"
                 raise
-        return self.manager.submit(config)
+        return self.manager.submit(config.frozen(self.runs.configs))
 
-    @staticmethod
-    def _parsed(body: Any) -> CampaignConfig:
+    def _parsed(self, body: Any) -> CampaignConfig:
         if not isinstance(body, dict):
             raise InvalidError("a campaign is a JSON object (docs/campaigns.md)", ["body"],
                                type(body).__name__, kind="type_error")
         try:
-            return parse_campaign(body, "body")
+            return parse_campaign(body, "body", self.runs.configs)
         except (ConfigError, ValueError) as err:
             raise InvalidError(str(err), ["body"], kind="campaign_invalid") from None
 

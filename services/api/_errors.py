@@ -2,15 +2,20 @@
 
 Every error body has FastAPI's shape, a list of ``{loc, msg, type, input}`` problems:
 FastAPI's own 422s, the service's errors (an ApiError), Starlette's HTTP errors (unknown
-path, 405, 413 from the body limit) and config errors. ``input`` echoes what was sent,
-so it is encoded to be JSON whatever it is: NaN and ±Infinity (which Python's JSON
-reader accepts) come out as the strings "NaN", "Infinity", "-Infinity", bytes as their
-repr. Anything else is a bug: logged with its traceback, answered 500 without one.
+path, 405, 413 from the body limit) and config errors. A validation error's ``input``
+echoes the value sent only when it is a number, a boolean or a string (its first
+MAX_ECHO characters); an object or a list (a whole document) is not echoed, and neither is
+pydantic's ``ctx`` (an exception raised while validating can carry anything, e.g. a JSON
+error the whole text it was parsing). ``input`` is encoded to be JSON whatever it is: NaN
+and ±Infinity (which Python's JSON reader accepts) come out as the strings "NaN",
+"Infinity", "-Infinity", bytes as their repr. Anything else is a bug: logged with its
+traceback, answered 500 without one.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -22,9 +27,10 @@ from starlette.exceptions import HTTPException
 from starlette.routing import compile_path
 
 __all__ = ["CLOSE", "ApiError", "ConflictError", "ErrorResponse", "InvalidError", "NotFoundError",
-           "install_error_handlers", "problem"]
+           "install_error_handlers", "problem", "validation_problem"]
 
 log = logging.getLogger("plumeforge.api")
+MAX_ECHO = 200  # characters of a string input a validation error echoes
 
 
 def problem(loc: list[str | int], msg: str, kind: str, value: Any = None) -> dict[str, Any]:
@@ -108,9 +114,23 @@ async def _api_error(request: Request, exc: Exception) -> ErrorResponse:
     return ErrorResponse(exc.errors, exc.status)
 
 
+def validation_problem(error: Mapping[str, Any]) -> dict[str, Any]:
+    """A pydantic error as a problem: where, what is allowed, and the value sent only when
+    it is a scalar (a string cut to MAX_ECHO characters); never its `ctx`."""
+    value = error.get("input")
+    if isinstance(value, str) and len(value) > MAX_ECHO:
+        value = value[:MAX_ECHO] + "..."
+    elif isinstance(value, bytes) and len(value) > MAX_ECHO:
+        value = value[:MAX_ECHO] + b"..."
+    elif not isinstance(value, str | int | float | bool | bytes | None):
+        value = None
+    return problem(list(error.get("loc", ())), str(error.get("msg", "")),
+                   str(error.get("type", "value_error")), value)
+
+
 async def _invalid_request(request: Request, exc: Exception) -> ErrorResponse:
     assert isinstance(exc, RequestValidationError)
-    return ErrorResponse(list(exc.errors()), 422)
+    return ErrorResponse([validation_problem(e) for e in exc.errors()], 422)
 
 
 async def _http_error(request: Request, exc: Exception) -> ErrorResponse:

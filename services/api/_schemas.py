@@ -15,7 +15,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from common.config import ExperimentConfig, InfotaxisSettings, resolve_params_file
+from common.config import ExperimentConfig, InfotaxisSettings
 from common.evolution import method_class
 from services.store import (
     MAX_TAGS,
@@ -37,22 +37,15 @@ PARAMS_FILE_CHARS = 1024
 
 
 class InfotaxisIn(InfotaxisSettings):
-    params_file: Annotated[str, Field(max_length=PARAMS_FILE_CHARS)] | None = None
+    """The experiment's `infotaxis` as a body gives it. The model reads no file: a
+    `params_file` is a name, which RunService reads with the server's ConfigSource (bundled
+    configs and the operator's config dirs, never a path)."""
 
-    @model_validator(mode="before")
-    @classmethod
-    def _read_file(cls, data: Any) -> Any:
-        """The body's params_file read (common.config.resolve_params_file), where the body
-        comes in: nothing is read for a name over the bound (its max_length answers), and a
-        path the OS refuses (a name too long, a directory) is a bad value, not an error of
-        the server."""
-        name = data.get("params_file") if isinstance(data, dict) else None
-        if isinstance(name, str) and len(name) > PARAMS_FILE_CHARS:
-            return data
-        try:
-            return resolve_params_file(data)
-        except (OSError, KeyError) as err:
-            raise ValueError(f"params_file {name!r} cannot be read: {err}") from None
+    params_file: Annotated[str, Field(max_length=PARAMS_FILE_CHARS, description="with no "
+                                      "df, r, tau: the name of a bundled Infotaxis "
+                                      "parameters file (configs/infotaxis) or of a file in "
+                                      "a config dir of the server, never a path; with "
+                                      "them, kept as provenance")] | None = None
 
 
 class ExperimentIn(ExperimentConfig):
@@ -62,6 +55,17 @@ class ExperimentIn(ExperimentConfig):
     environment: Label = "stable"
     start: Label = "corner"
     infotaxis: InfotaxisIn = InfotaxisIn()
+
+    @model_validator(mode="after")
+    def _gpi_has_parameters(self) -> ExperimentIn:
+        """gpi needs Infotaxis's parameters: df, r, tau, or a params_file to read them from
+        (read after this, by the run service, so it may only be named here)."""
+        if self.method == "gpi" and self.infotaxis.df is None and not (
+                self.infotaxis.params_file):
+            raise ValueError("method gpi needs infotaxis.df, r, tau or infotaxis.params_file "
+                             "(the name of a bundled Infotaxis parameters file, e.g. "
+                             "ei_stable_corner)")
+        return self
 
 
 class Problem(BaseModel):

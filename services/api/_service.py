@@ -3,10 +3,12 @@
 Routers call these methods and turn what they return into JSON; they never
 touch the store or build SQL. Bodies come validated by their pydantic models
 (services.api._schemas); what a model cannot know is checked here: a run's
-budget (``max_run_evaluations``), that its environment and start exist and
-that its engine can be built. Every refusal is an :class:`ApiError` with the
-field, the value and what is allowed: unknown ids are NotFoundError (404),
-wrong states ConflictError (409), bad input InvalidError (422).
+budget (``max_run_evaluations``), that its environment and start exist, that its
+engine can be built, and the Infotaxis parameters file it names, read with the
+server's ConfigSource (a bundled name or a file of a config dir, never a path).
+Every refusal is an :class:`ApiError` with the field, the value and what is
+allowed: unknown ids are NotFoundError (404), wrong states ConflictError (409),
+bad input InvalidError (422).
 
 Deleting a run removes it and its history from the store (``Store.delete_run``),
 allowed only once the run is over, so no run loop still writes to it.
@@ -18,8 +20,9 @@ import threading
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
-from common.config import ExperimentConfig
+from common.config import ConfigError, ConfigSource, ExperimentConfig, resolve_params_file
 from common.evolution import Method, method_of
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.coordinator import CoordinatorApi, CoordinatorError
@@ -43,10 +46,13 @@ _FINALS_KEPT = 100_000  # finished runs' validation summaries kept (then read ag
 class RunService:
     """Runs, generations, individuals and trajectories over one coordinator."""
 
-    def __init__(self, coordinator: CoordinatorApi, max_run_evaluations: int = 10**8) -> None:
+    def __init__(self, coordinator: CoordinatorApi, max_run_evaluations: int = 10**8,
+                 configs: ConfigSource | None = None) -> None:
         self.coordinator = coordinator
         self.store = coordinator.store
         self.max_run_evaluations = max_run_evaluations
+        # what a body may name (its params_file): names only, bundled or of the config dirs
+        self.configs = configs if configs is not None else ConfigSource.names_only()
         # finished run -> its final validation's summary (None: it has none); a run gets it
         # before it is marked finished and never again, so it is read once per run
         self._finals: dict[str, dict[str, Any] | None] = {}
@@ -55,11 +61,30 @@ class RunService:
 
     # -- runs ----------------------------------------------------------------------
     def create_run(self, exp: ExperimentConfig, name: str | None = None) -> RunRecord:
-        """Start `exp` (validated by the route) if it fits the budget, the bundled configs
-        and the engine."""
-        self.check(exp)
-        plain = ExperimentConfig.model_validate(exp.model_dump())  # not the API's subclass
+        """Start `exp` (validated by the route) with its params_file read, if it fits the
+        budget, the bundled configs and the engine."""
+        plain = self.resolved(exp)  # not the API's subclass
+        self.check(plain)
         return self.store.get_run(self.coordinator.submit(plain, name=name))
+
+    def resolved(self, exp: ExperimentConfig) -> ExperimentConfig:
+        """`exp` as a plain ExperimentConfig with df, r, tau read from the Infotaxis
+        parameters file it names (found by `configs`: by name, never by path)."""
+        data = exp.model_dump()
+        try:
+            data["infotaxis"] = resolve_params_file(data["infotaxis"], self.configs)
+        except ConfigError as err:
+            raise InvalidError(f"infotaxis.params_file: {err}",
+                               ["body", "infotaxis", "params_file"],
+                               exp.infotaxis.params_file) from None
+        try:
+            return ExperimentConfig.model_validate(data)
+        except ValidationError as err:  # the file's numbers, e.g. a df of 0
+            first = err.errors()[0]
+            raise InvalidError(f"infotaxis.params_file {exp.infotaxis.params_file!r}: "
+                               f"{first['msg']} ({'.'.join(map(str, first['loc']))})",
+                               ["body", "infotaxis", "params_file"],
+                               exp.infotaxis.params_file) from None
 
     def check(self, exp: ExperimentConfig) -> None:
         """InvalidError unless `exp` fits the budget, the bundled configs and the engine."""
@@ -84,7 +109,7 @@ class RunService:
         try:
             method_of(exp)
         except ValueError as err:
-            elite = "elite" in str(err)
+            elite = "no room for variation" in str(err)
             raise InvalidError(str(err), ["body", "elite_size"] if elite else ["body"],
                                exp.elite_size if elite else None) from None
 

@@ -26,10 +26,10 @@ from collections.abc import Callable
 from typing import Any
 
 from common.campaign import CampaignCell, CampaignConfig
+from common.config import LOCAL_CONFIGS, ConfigSource
 from services.campaigns._runner import (
     CampaignProgress,
     Row,
-    evolved_runs,
     transfer_row,
     transfers_of,
     trial_row,
@@ -48,8 +48,14 @@ class CampaignManager:
     """Submit, follow, cancel and read campaigns over one coordinator."""
 
     def __init__(self, coordinator: CoordinatorApi, concurrency: int = 4,
-                 on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+                 on_event: Callable[[str, dict[str, Any]], None] | None = None,
+                 configs: ConfigSource | None = None) -> None:
+        """`configs` finds the names a campaign gives (its base, each cell's params_file):
+        by default names only, of the bundled configs, as for a campaign that came over the
+        API (`plumeforge up` adds its --config-dir directories; `campaign run --local`
+        passes LOCAL_CONFIGS, paths allowed)."""
         self.coordinator = coordinator
+        self.configs = configs if configs is not None else ConfigSource.names_only()
         self.store = coordinator.store
         self.concurrency = max(1, concurrency)
         self._on_event = on_event  # default: the coordinator's event stream
@@ -89,8 +95,9 @@ class CampaignManager:
     def submit(self, config: CampaignConfig) -> CampaignRecord:
         """Store the campaign (its base experiment written out) and start its trials."""
         now = time.time()
-        record = CampaignRecord(uuid.uuid4().hex[:12], config.name,
-                                config.frozen().model_dump(mode="json"), "running", now, now)
+        frozen = config.frozen(self.configs).model_dump(mode="json")
+        record = CampaignRecord(uuid.uuid4().hex[:12], config.name, frozen, "running", now,
+                                now)
         self.store.create_campaign(record)
         self._follow(record.campaign_id)
         return record
@@ -111,7 +118,7 @@ class CampaignManager:
     def rows(self, campaign_id: str) -> list[Row]:
         """One row per submitted trial, in (trial, cell) order (metrics once finished)."""
         config = self.config(campaign_id)
-        cells = config.cells()
+        cells = config.cells(configs=self.configs)
         keyed = []
         for link in self.store.list_campaign_runs(campaign_id):
             for cell in [cells[link.cell], *transfers_of(cells, cells[link.cell])]:
@@ -139,7 +146,8 @@ class CampaignManager:
     def progress(self, campaign_id: str) -> dict[str, Any]:
         """Runs done of the total, evaluations per second and ETA (while followed here)."""
         config = self.config(campaign_id)
-        total = evolved_runs(config)
+        cells = config.cells(configs=self.configs)
+        total = sum(c.source is None for c in cells) * config.trials
         links = self.store.list_campaign_runs(campaign_id)
         statuses = [self.store.get_run(link.run_id).status for link in links]
         done = sum(s not in _LIVE for s in statuses)
@@ -171,7 +179,7 @@ class CampaignManager:
 
     def _drive(self, campaign_id: str) -> None:
         config = self.config(campaign_id)
-        cells = config.cells()
+        cells = config.cells(configs=self.configs)
         linked = {(link.cell, link.trial): link.run_id
                   for link in self.store.list_campaign_runs(campaign_id)}
         todo = [(cell, trial) for trial in range(config.trials) for cell in cells
@@ -227,7 +235,7 @@ def run_campaign(coordinator: CoordinatorApi, campaign: CampaignConfig, concurre
                  on_progress: Callable[[dict[str, Any]], None] | None = None) -> list[Row]:
     """Run a whole campaign on `coordinator` and return its rows in (trial, cell) order;
     `on_progress` gets :meth:`CampaignManager.progress` every 0.2 s and at the end."""
-    manager = CampaignManager(coordinator, concurrency)
+    manager = CampaignManager(coordinator, concurrency, configs=LOCAL_CONFIGS)
     campaign_id = manager.submit(campaign).campaign_id
     try:
         while manager.busy():

@@ -30,7 +30,9 @@ with warnings.catch_warnings():  # starlette would rather have httpx2; these tes
     warnings.filterwarnings("ignore", "Using `httpx` with `starlette.testclient`")
     from fastapi.testclient import TestClient
 
-__all__ = ["InProcessStack", "inprocess_stack"]
+__all__ = ["BASE_URL", "InProcessStack", "inprocess_stack"]
+
+BASE_URL = "http://127.0.0.1"
 
 
 class StackClient(TestClient):
@@ -38,8 +40,9 @@ class StackClient(TestClient):
     (a second run would start a second hub and close the validation pool at its exit)."""
 
     def __init__(self, app: FastAPI, portal: BlockingPortal, headers: dict[str, str]) -> None:
-        # follow_redirects=False: as Stack.client()'s httpx.Client (TestClient follows them)
-        super().__init__(app, headers=headers, follow_redirects=False)
+        # follow_redirects=False: as Stack.client()'s httpx.Client (TestClient follows them);
+        # the host a loopback `up` serves (TestClient's own, testserver, is no such host)
+        super().__init__(app, base_url=BASE_URL, headers=headers, follow_redirects=False)
         self.portal = portal  # every request runs on the stack's event loop
 
     def __enter__(self) -> Self:
@@ -61,7 +64,7 @@ class InProcessStack:
     portal: BlockingPortal
 
     def client(self, token: str | None = None) -> StackClient:
-        """base_url http://testserver, with ``Authorization: Bearer <token>`` if given."""
+        """base_url http://127.0.0.1, with ``Authorization: Bearer <token>`` if given."""
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         return StackClient(self.app, self.portal, headers)
 
@@ -83,6 +86,7 @@ def inprocess_stack(db: Path | None = None, env: dict[str, str] | None = None,
     store = open_store(db) if db is not None else None
     with local_coordinator(store, workers=workers, **coordinator_options) as coordinator:
         app = create_app(settings, coordinator)
-        with TestClient(app) as running:  # the lifespan, from here to the end of the stack
+        # the lifespan, from here to the end of the stack
+        with TestClient(app, base_url=BASE_URL) as running:
             assert running.portal is not None
             yield InProcessStack(app, coordinator, settings, db, running.portal)

@@ -40,9 +40,10 @@ class Stack:
 
 @contextmanager
 def running_stack(tmp: Path, env: dict[str, str] | None = None,
-                  workers: int = 1, db: str | None = None) -> Iterator[Stack]:
-    """`plumeforge up` on free ports, on `db` (default: a SQLite file in `tmp`); waits for
-    /api/health; SIGTERM at the end."""
+                  workers: int = 1, db: str | None = None,
+                  args: tuple[str, ...] = ()) -> Iterator[Stack]:
+    """`plumeforge up` on free ports, on `db` (default: a SQLite file in `tmp`), with `args`
+    added to its command line; waits for /api/health; SIGTERM at the end."""
     port = free_port()
     zenoh = f"tcp/127.0.0.1:{free_port()}"
     log = tmp / "up"
@@ -50,7 +51,7 @@ def running_stack(tmp: Path, env: dict[str, str] | None = None,
     err = open(log.with_suffix(".err"), "wb")  # noqa: SIM115
     proc = subprocess.Popen([*PLUMEFORGE, "up", "--workers", str(workers), "--db",
                              db or str(tmp / "api.db"), "--zenoh", zenoh,
-                             "--port", str(port), "--log-level", "WARNING"],
+                             "--port", str(port), "--log-level", "WARNING", *args],
                             stdout=out, stderr=err, start_new_session=True,
                             env={**os.environ, **(env or {})})
     stack = Stack(f"http://127.0.0.1:{port}", port, zenoh, tmp / "api.db", log, proc)
@@ -69,6 +70,16 @@ def running_stack(tmp: Path, env: dict[str, str] | None = None,
         stop(proc)
         out.close()
         err.close()
+
+
+def api_process(up: int) -> int | None:
+    """up's forked child that serves the API (same command line; the workers are spawned,
+    with their own)."""
+    own = Path(f"/proc/{up}/cmdline").read_bytes()
+    children = [int(c) for c in Path(f"/proc/{up}/task/{up}/children").read_text().split()]
+    found = [c for c in children if Path(f"/proc/{c}/cmdline").read_bytes() == own]
+    assert len(found) <= 1, found
+    return found[0] if found else None
 
 
 def experiment(**overrides: Any) -> dict[str, Any]:

@@ -12,20 +12,13 @@ from pathlib import Path
 
 import pytest
 
+from tests.api.stack import api_process as _api_process
 from tests.api.stack import experiment, running_stack
 from tests.services.procs import PLUMEFORGE, free_port, stop
 
 
 def _children(pid: int) -> list[int]:
     return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
-
-
-def _api_process(up: int) -> int | None:
-    """up's forked child (same command line; the workers are spawned, with their own)."""
-    own = Path(f"/proc/{up}/cmdline").read_bytes()
-    found = [c for c in _children(up) if Path(f"/proc/{c}/cmdline").read_bytes() == own]
-    assert len(found) <= 1, found
-    return found[0] if found else None
 
 
 def _listening_inodes(port: int) -> set[str]:

@@ -74,7 +74,8 @@ def test_a_params_file_the_os_refuses_is_422(client: httpx.Client) -> None:
                                        "infotaxis": {"params_file": "p" * 300}})
     assert r.status_code == 422, r.text[:300]  # a file name too long for the OS
     (problem,) = r.json()["detail"]
-    assert problem["loc"] == ["body", "infotaxis"] and "params_file" in problem["msg"]
+    assert problem["loc"] == ["body", "infotaxis", "params_file"], problem
+    assert "params_file" in problem["msg"], problem
 
 
 def test_a_config_the_engine_refuses_is_422_not_a_failed_run(client: httpx.Client) -> None:

@@ -77,3 +77,39 @@ def test_cors_is_closed_by_default(client: httpx.Client) -> None:
     pre = client.options("/api/runs", headers={"Origin": "http://evil.example",
                                                "Access-Control-Request-Method": "POST"})
     assert "access-control-allow-origin" not in pre.headers
+
+
+def test_a_foreign_host_is_400_the_served_ones_200(real_stack: Stack) -> None:
+    """DNS rebinding: a page elsewhere makes the browser send its own name as the Host.
+    `up` on 127.0.0.1 (no token) serves 127.0.0.1, localhost and ::1 only."""
+    port = real_stack.port
+    with real_stack.client() as c:
+        for host in (f"127.0.0.1:{port}", f"localhost:{port}", "LOCALHOST", f"[::1]:{port}"):
+            assert c.get("/api/health", headers={"Host": host}).status_code == 200, host
+        for host in (f"evil.example:{port}", "evil.example", "127.0.0.1.evil.example",
+                     f"localhost.evil.example:{port}", ""):
+            for method, url in (("GET", "/api/runs"), ("POST", "/api/runs"), ("GET", "/")):
+                r = c.request(method, url, headers={"Host": host}, json=experiment())
+                assert r.status_code == 400, (host, method, url, r.status_code)
+                (problem,) = r.json()["detail"]
+                assert problem["loc"] == ["header", "Host"], problem
+                assert problem["type"] == "invalid_host", problem
+        assert "evil" not in str(c.get("/api/runs").json())  # nothing was created
+
+
+@pytest.mark.parametrize(("env", "host", "status"), [
+    ({"PLUMEFORGE_HOST": "0.0.0.0"}, "anything.example", 200),  # bound everywhere: any
+    ({"PLUMEFORGE_HOST": "0.0.0.0", "PLUMEFORGE_ALLOWED_HOSTS": "api.example.org"},
+     "anything.example", 400),
+    ({"PLUMEFORGE_HOST": "0.0.0.0", "PLUMEFORGE_ALLOWED_HOSTS": "api.example.org"},
+     "api.example.org:8000", 200),
+    ({"PLUMEFORGE_ALLOWED_HOSTS": "*.example.org"}, "api.example.org", 200),
+    ({"PLUMEFORGE_ALLOWED_HOSTS": "*.example.org"}, "example.org.evil", 400),
+    ({"PLUMEFORGE_HOST": "192.0.2.7"}, "192.0.2.7:8000", 200),
+    ({"PLUMEFORGE_HOST": "192.0.2.7"}, "localhost", 400),
+])
+def test_the_hosts_served_follow_the_bind_address_and_the_setting(
+        env: dict[str, str], host: str, status: int) -> None:
+    with inprocess_stack(env=env, workers=0) as s, s.client() as c:
+        r = c.get("/api/health", headers={"Host": host})
+        assert r.status_code == status, (env, host, r.text[:300])

@@ -76,7 +76,7 @@ def test_the_service_runs_it_and_the_api_shows_its_view() -> None:
     with LocalEvaluator(exp, 1) as evaluator:
         local = evolve(exp, evaluator)
     with local_coordinator(workers=1) as coordinator, TestClient(
-            create_app(Settings(), coordinator)) as client:
+            create_app(Settings(), coordinator), base_url="http://127.0.0.1") as client:
         posted = client.post("/api/runs", json=SMALL)
         assert posted.status_code == 201, posted.text
         assert posted.json()["method"] == method_class(exp).view(exp)

@@ -31,7 +31,7 @@ def test_bundled_experiments_load(name: str) -> None:
 def test_gpi_needs_parameters_and_a_real_file() -> None:
     with pytest.raises(ValueError, match="method gpi needs"):
         ExperimentConfig(name="x", method="gpi")
-    with pytest.raises(ValueError, match="not found"):
+    with pytest.raises(ValueError, match="unknown Infotaxis parameters file 'no_such_file'"):
         parse_experiment({"name": "x", "method": "gpi",
                           "infotaxis": {"params_file": "no_such_file"}})
     # the model itself reads nothing: an unread params_file leaves gpi without parameters
