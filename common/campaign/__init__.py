@@ -14,6 +14,7 @@ from common.campaign._config import (
     METRICS,
     CampaignCell,
     CampaignConfig,
+    CampaignSize,
     Comparison,
     load_campaign,
     parse_campaign,
@@ -32,7 +33,7 @@ from common.campaign._results import GroupAnalysis, PairwiseResult
 from common.campaign._stats import analyse, analyse_rows
 
 __all__ = ["BENCHMARK_METRICS", "METRICS", "AnyCampaign", "BenchmarkCampaign",
-           "BenchmarkSettings", "CampaignCell", "CampaignConfig", "Comparison",
+           "BenchmarkSettings", "CampaignCell", "CampaignConfig", "CampaignSize", "Comparison",
            "GroupAnalysis", "PairwiseResult", "analyse", "analyse_campaign", "analyse_rows",
            "load_any_campaign", "load_campaign", "parse_any_campaign", "parse_campaign",
            "read_campaign_results", "rows_csv", "run_benchmark_campaign", "with_statistics_of",

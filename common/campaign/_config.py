@@ -31,6 +31,7 @@ levels) with `set` changed, e.g. the thesis's G1to3, G1's controllers on three r
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,6 +55,7 @@ __all__ = [
     "CampaignCell",
     "CampaignConfig",
     "CampaignFields",
+    "CampaignSize",
     "Comparison",
     "Transfer",
     "check_comparisons",
@@ -194,6 +196,15 @@ class CampaignConfig(CampaignFields):
         return self.model_copy(update={
             "base": self.base_experiment(configs).model_dump(mode="json")})
 
+    def size(self) -> CampaignSize:
+        """How many cells and trials the campaign has, from its factors' level counts alone
+        (nothing is built: a small body may ask for millions of cells)."""
+        counts = {factor: len(self._evolved_labels(factor)) for factor in self.factors}
+        evolved = math.prod(counts.values())
+        transfer = sum(len(transfers) * evolved // counts[factor]
+                       for factor, transfers in self.transfers.items() if factor in counts)
+        return CampaignSize(evolved, transfer, self.trials)
+
     def _check_transfers(self) -> None:
         for factor, transfers in self.transfers.items():
             if factor not in self.factors:
@@ -266,6 +277,35 @@ class CampaignConfig(CampaignFields):
         else:
             for value in levels:
                 yield str(value), {factor: value}
+
+
+@dataclass(frozen=True)
+class CampaignSize:
+    """A campaign's cells (evolved, and transfer cells, which validate instead of
+    evolving) and the trials of each."""
+
+    evolved: int
+    transfer: int
+    trials: int
+
+    @property
+    def cells(self) -> int:
+        return self.evolved + self.transfer
+
+    @property
+    def runs(self) -> int:
+        """The runs it evolves: evolved cells × trials."""
+        return self.evolved * self.trials
+
+    @property
+    def trial_count(self) -> int:
+        """Every trial, evolved or transfer (a transfer's trial is a validation)."""
+        return self.cells * self.trials
+
+    def __str__(self) -> str:
+        cells = (f"{self.evolved} evolved + {self.transfer} transfer cells"
+                 if self.transfer else f"{self.evolved} cells")
+        return f"{cells} × {self.trials} trials = {self.trial_count} trials"
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 """The service layer of /api/campaigns: campaigns checked before they start, then read.
 
 A campaign is refused (422, naming the field) when its config does not validate,
-when it asks for more runs than ``max_campaign_runs``, when its base or a params_file is
+when it asks for more trials than ``max_campaign_runs`` (cells × trials, counted from
+its factors' level counts before any cell is built: a 10 kB body can ask for millions),
+when its base or a params_file is
 not a config the server may read by name (bundled, or in a config dir; never a path),
 or when one of its cells would be refused as a run (budget, scenario, engine:
 RunService.check), so nothing starts that cannot finish.
@@ -13,14 +15,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from common.campaign import (
     CampaignConfig,
     analyse_campaign,
-    parse_campaign,
     rows_csv,
     write_campaign_report,
 )
-from common.config import ConfigError
+from common.config import ConfigError, format_validation_error
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
 from services.campaigns import CampaignManager, RemoteCampaigns
@@ -41,13 +44,10 @@ class CampaignService:
 
     def create(self, body: Any) -> CampaignRecord:
         config = self._parsed(body)
-        cells = config.cells(configs=self.runs.configs)
-        runs = sum(c.source is None for c in cells) * config.trials
-        if runs > self.max_runs:
-            raise InvalidError(f"{runs // config.trials} evolved cells × {config.trials} "
-                               f"trials = {runs} runs, over the limit of "
-                               f"{self.max_runs} (setting max_campaign_runs)",
-                               ["body", "trials"], config.trials, kind="campaign_too_large")
+        try:
+            cells = config.cells(configs=self.runs.configs)
+        except (ConfigError, ValueError) as err:
+            raise InvalidError(str(err), ["body"], kind="campaign_invalid") from None
         for cell in cells:
             try:
                 self.runs.check(cell.experiment)
@@ -61,9 +61,17 @@ class CampaignService:
             raise InvalidError("a campaign is a JSON object (docs/campaigns.md)", ["body"],
                                type(body).__name__, kind="type_error")
         try:
-            return parse_campaign(body, "body", self.runs.configs)
-        except (ConfigError, ValueError) as err:
-            raise InvalidError(str(err), ["body"], kind="campaign_invalid") from None
+            config = CampaignConfig.model_validate(body)
+        except ValidationError as err:
+            raise InvalidError(format_validation_error(err, "body"), ["body"],
+                               kind="campaign_invalid") from None
+        size = config.size()  # from the level counts: before any cell is built
+        if size.trial_count > self.max_runs:
+            raise InvalidError(f"{size}, over the limit of {self.max_runs} (setting "
+                               "max_campaign_runs, env PLUMEFORGE_MAX_CAMPAIGN_RUNS)",
+                               ["body"], {"cells": size.cells, "trials": size.trials},
+                               kind="campaign_too_large")
+        return config
 
     def list_campaigns(self, status: str | None) -> list[CampaignRecord]:
         if status is not None and status not in CAMPAIGN_STATUSES:

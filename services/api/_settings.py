@@ -51,8 +51,8 @@ class Settings(BaseSettings):
     # 2-core machine's ~1,500 evaluations/s, about half an hour on 64 such cores
     max_run_evaluations: int = Field(10**8, ge=1, description="largest population × "
                                      "generations × evaluations a run may ask for")
-    max_campaign_runs: int = Field(10_000, ge=1, description="most runs (cells × trials) a "
-                                   "campaign may ask for")
+    max_campaign_runs: int = Field(10_000, ge=1, description="most trials (cells × trials, "
+                                   "transfer cells included) a campaign may ask for")
     campaign_concurrency: int = Field(4, ge=1, le=1024, description="runs of one campaign "
                                       "evolving at once")
 

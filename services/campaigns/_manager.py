@@ -146,8 +146,7 @@ class CampaignManager:
     def progress(self, campaign_id: str) -> dict[str, Any]:
         """Runs done of the total, evaluations per second and ETA (while followed here)."""
         config = self.config(campaign_id)
-        cells = config.cells(configs=self.configs)
-        total = sum(c.source is None for c in cells) * config.trials
+        total = config.size().runs
         links = self.store.list_campaign_runs(campaign_id)
         statuses = [self.store.get_run(link.run_id).status for link in links]
         done = sum(s not in _LIVE for s in statuses)

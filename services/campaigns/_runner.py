@@ -41,7 +41,7 @@ class CampaignProgress:
 
 def evolved_runs(campaign: CampaignConfig) -> int:
     """The runs a campaign evolves: its evolved cells × trials (transfers evolve none)."""
-    return sum(c.source is None for c in campaign.cells()) * campaign.trials
+    return campaign.size().runs
 
 
 def transfers_of(cells: list[CampaignCell], cell: CampaignCell) -> list[CampaignCell]:

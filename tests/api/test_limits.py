@@ -15,22 +15,24 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 
 from tests.api.inprocess import InProcessStack, inprocess_stack
-from tests.api.stack import Stack, experiment
+from tests.api.stack import Stack, api_process, experiment
 
 MiB = 1024 * 1024
-SMALL_BODY, SMALL_BUDGET = 65_536, 5_000  # the limits stack's settings
+SMALL_BODY, SMALL_BUDGET, SMALL_CAMPAIGN = 65_536, 5_000, 10  # the limits stack's settings
 
 
 @pytest.fixture(scope="module")
 def limited() -> Iterator[InProcessStack]:
     env = {"PLUMEFORGE_MAX_BODY_BYTES": str(SMALL_BODY),
-           "PLUMEFORGE_MAX_RUN_EVALUATIONS": str(SMALL_BUDGET)}
+           "PLUMEFORGE_MAX_RUN_EVALUATIONS": str(SMALL_BUDGET),
+           "PLUMEFORGE_MAX_CAMPAIGN_RUNS": str(SMALL_CAMPAIGN)}
     with inprocess_stack(env=env, workers=0) as s:
         yield s
 
@@ -182,3 +184,57 @@ def test_limits_follow_their_env_vars(limited: InProcessStack) -> None:
         msg = over.json()["detail"][0]["msg"]
         assert "5050" in msg and "5000" in msg and "PLUMEFORGE_MAX_RUN_EVALUATIONS" in msg, msg
         assert _names(c) == ["z", "at_limit"]
+
+
+def _status_kib(pid: int, field: str) -> int:
+    """A /proc/<pid>/status memory figure (VmRSS, VmHWM), in KiB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(f"{field}:"):
+            return int(line.split()[1])
+    raise AssertionError(f"no {field} in /proc/{pid}/status")
+
+
+def test_a_campaign_of_a_million_cells_is_422_before_a_cell_is_built(
+        real_stack: Stack) -> None:
+    """Two factors of 1,000 levels: a 10 kB body asking for 10^6 cells. The size comes from
+    the level counts; nothing is built, so the API's process stays small (it grew by GBs
+    when every cell was built before the limit was checked)."""
+    pid = api_process(real_stack.proc.pid)
+    assert pid is not None
+    Path(f"/proc/{pid}/clear_refs").write_text("5")  # the peak (VmHWM) starts again here
+    before = _status_kib(pid, "VmRSS")
+    body = {"name": "huge", "base": "quick", "trials": 1,
+            "factors": {"population": list(range(10, 1010)),
+                        "generations": list(range(1, 1001))}}
+    assert len(json.dumps(body)) < 12_000
+    with real_stack.client() as c:
+        r = c.post("/api/campaigns", json=body)
+        if r.status_code == 201:  # the fault: do not leave it running
+            c.post(f"/api/campaigns/{r.json()['campaign_id']}/cancel")
+    peak = _status_kib(pid, "VmHWM")
+    assert r.status_code == 422, r.text[:300]
+    (problem,) = r.json()["detail"]
+    assert problem["type"] == "campaign_too_large", problem
+    assert problem["input"] == {"cells": 1_000_000, "trials": 1}, problem
+    assert "1000000" in problem["msg"] and "max_campaign_runs" in problem["msg"], problem
+    assert "PLUMEFORGE_MAX_CAMPAIGN_RUNS" in problem["msg"], problem
+    assert peak - before < 200 * 1024, (before, peak)  # KiB: less than 200 MB more
+
+
+def test_a_campaigns_trials_count_transfer_cells_too(limited: InProcessStack) -> None:
+    """cells × trials, transfer cells included (each of their trials is a validation):
+    3 evolved + 1 transfer cells × 2 trials = 8 fit the limit of 10, × 3 trials do not."""
+    body = {"name": "t", "base": "quick", "trials": 2,
+            "set": {"population": 10, "generations": 1, "evaluations": 1},
+            "factors": {"algorithm": ["g1", "sgp", "gr"]},
+            "transfers": {"algorithm": {"T": {"from": "g1", "set": {"robots": 3}}}}}
+    with limited.client() as c:
+        r = c.post("/api/campaigns", json=body)
+        assert r.status_code == 201, r.text[:300]
+        c.post(f"/api/campaigns/{r.json()['campaign_id']}/cancel")
+        r = c.post("/api/campaigns", json={**body, "trials": 3})
+        assert r.status_code == 422, r.text[:300]
+        (problem,) = r.json()["detail"]
+        assert problem["type"] == "campaign_too_large", problem
+        assert "3 evolved + 1 transfer cells × 3 trials = 12 trials" in problem["msg"], problem
+        assert f"limit of {SMALL_CAMPAIGN}" in problem["msg"], problem
