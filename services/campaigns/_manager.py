@@ -22,7 +22,7 @@ import logging
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from common.campaign import CampaignCell, CampaignConfig
@@ -190,6 +190,7 @@ class CampaignManager:
             self._progress[campaign_id] = progress
         while (todo or live) and not self._stop.is_set():
             if self.store.get_campaign(campaign_id).status != "running":
+                self._cancel_live(live)  # a trial this thread started as it was cancelled
                 return
             while todo and len(live) < self.concurrency:
                 cell, trial = todo.pop(0)
@@ -207,6 +208,14 @@ class CampaignManager:
         if not self._stop.is_set() and not todo and not live:
             self.store.set_campaign_status(campaign_id, "finished")
             self._event(campaign_id, "campaign_status", status="finished")
+
+    def _cancel_live(self, run_ids: Iterable[str]) -> None:
+        """Cancel those of `run_ids` still queued or running: cancel() cancels the runs
+        linked when it is called, and a trial started meanwhile is linked after."""
+        for run_id in run_ids:
+            if self.store.get_run(run_id).status in _LIVE:
+                with contextlib.suppress(CoordinatorError):  # it ended meanwhile
+                    self.coordinator.cancel(run_id)
 
     def _start_trial(self, campaign_id: str, config: CampaignConfig, cell: CampaignCell,
                      trial: int) -> str:
