@@ -34,18 +34,31 @@ import itertools
 import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    TypeAdapter,
+    ValidationError,
+    model_validator,
+)
 
 from common.config import (
+    INTEGRAL,
     LOCAL_CONFIGS,
+    MAX_SEED,
     ConfigError,
     ConfigSource,
     ExperimentConfig,
+    InfotaxisSettings,
     format_validation_error,
     load_experiment,
+    method_names,
     parse_experiment,
     read_yaml_config,
 )
@@ -138,8 +151,8 @@ class CampaignFields(_Model):
 
     name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
-    trials: Annotated[int, Field(ge=1, le=1000)] = 30
-    alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    trials: Annotated[int, Strict(), Field(ge=1, le=1000), INTEGRAL] = 30
+    alpha: Annotated[float, Strict(), Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "ks_raw", "lilliefors", "shapiro"] = "ks"
     # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
     wilcoxon: Literal["approx", "exact", "auto"] = "approx"
@@ -170,7 +183,8 @@ class CampaignConfig(CampaignFields):
     base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
     set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
     factors: dict[str, Levels]
-    first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
+    # trial s's seed, first_seed + s, is an experiment's seed (at most MAX_SEED)
+    first_seed: Annotated[int, Strict(), Field(ge=0, le=MAX_SEED - 999), INTEGRAL] = 0
     transfers: dict[str, dict[str, Transfer]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
@@ -343,13 +357,51 @@ def _check_levels(factor: str, levels: Levels) -> None:
                          "overlays ({label: {field: value}}) for anything else")
     elif len({str(v) for v in levels}) != len(levels):
         raise ValueError(f"factors.{factor}: levels repeat")
+    else:
+        for value in levels:
+            _check_value(f"factors.{factor}", ExperimentConfig, factor, value)
 
 
 def _check_fields(where: str, overlay: Mapping[str, Any]) -> None:
-    for key in overlay:
+    for key, value in overlay.items():
         if key not in _EXPERIMENT_FIELDS or key in ("name", "seed"):
             raise ValueError(f"{where}.{key}: not an experiment field a campaign sets "
                              "(name and seed are the campaign's)")
+        _check_value(f"{where}.{key}", ExperimentConfig, key, value)
+
+
+def _check_value(where: str, model: type[BaseModel], field: str, value: Any) -> None:
+    """ValueError unless `value` is one the field takes on its own: every value a campaign
+    gives is one, even where a later factor's level replaces it. A string to fill
+    (``{field}``) is checked once filled, in its cell; a description is the cell's own."""
+    if field == "description" or (isinstance(value, str) and "{" in value):
+        return
+    if field == "infotaxis" and model is ExperimentConfig:
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{where}: give a mapping of Infotaxis fields")
+        for key, sub in value.items():
+            if key not in InfotaxisSettings.model_fields:
+                raise ValueError(f"{where}.{key}: not an Infotaxis field")
+            _check_value(f"{where}.{key}", InfotaxisSettings, key, sub)
+        return
+    try:
+        _adapter(model, field).validate_python(value)
+    except ValidationError as err:
+        raise ValueError(f"{where} = {value!r}: {err.errors()[0]['msg']}") from None
+    if model is ExperimentConfig and field == "method" and value not in method_names():
+        raise ValueError(f"{where} = {value!r}: unknown method; allowed: "
+                         f"{', '.join(method_names())}")
+
+
+@cache
+def _adapter(model: type[BaseModel], field: str) -> TypeAdapter[Any]:
+    """A validator of one field of `model`: its type and constraints, without the model's
+    rules between fields."""
+    info = model.model_fields[field]
+    annotation: Any = info.annotation
+    if info.metadata:
+        annotation = Annotated[(annotation, *info.metadata)]
+    return TypeAdapter(annotation)
 
 
 def _merged(data: Mapping[str, Any], overlay: Mapping[str, Any]) -> dict[str, Any]:

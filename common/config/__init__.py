@@ -14,6 +14,8 @@ from common.config._environment import (
 )
 from common.config._experiment import (
     INFOTAXIS_PARAMS_FORMAT,
+    INTEGRAL,
+    MAX_SEED,
     ExperimentConfig,
     InfotaxisSettings,
     method_names,
@@ -37,7 +39,9 @@ from common.config._sources import LOCAL_CONFIGS, ConfigSource
 
 __all__ = [
     "INFOTAXIS_PARAMS_FORMAT",
+    "INTEGRAL",
     "LOCAL_CONFIGS",
+    "MAX_SEED",
     "ArenaConfig",
     "CircleObstacle",
     "ConfigError",

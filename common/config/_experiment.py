@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import BeforeValidator, Field, Strict, field_validator, model_validator
 
 from common.config._environment import _Model
 from common.config._paths import ConfigError
@@ -24,6 +24,8 @@ from common.config._sources import LOCAL_CONFIGS, ConfigSource
 
 __all__ = [
     "INFOTAXIS_PARAMS_FORMAT",
+    "INTEGRAL",
+    "MAX_SEED",
     "ExperimentConfig",
     "InfotaxisSettings",
     "method_names",
@@ -33,7 +35,23 @@ __all__ = [
 ]
 
 INFOTAXIS_PARAMS_FORMAT = "plumeforge.infotaxis-params/1"
-Positive = Annotated[float, Field(gt=0)]
+# the largest seed: the largest integer a JSON client holds exactly (JavaScript's
+# Number.MAX_SAFE_INTEGER), and so every bound of a JSON schema too
+MAX_SEED = 2**53 - 1
+
+
+def _integral(value: Any) -> Any:
+    """An integral float as its integer: JSON Schema's integers include 3.0."""
+    return int(value) if type(value) is float and value.is_integer() else value
+
+
+# Numbers are strict: a boolean is no number (JSON's `true` would be 1), nor is a string.
+# An integer is still a float (JSON's 3 for a rate of 3.0), and an integral float an
+# integer (3.0 for a population of 3), as JSON Schema reads them: an integer field is
+# ``Annotated[int, Strict(), Field(...), INTEGRAL]`` (INTEGRAL last, so the bounds stay in
+# its JSON schema).
+INTEGRAL = BeforeValidator(_integral)
+Positive = Annotated[float, Strict(), Field(gt=0)]
 
 # The names `method` takes: common.evolution registers each method it knows (and a new
 # method registers its own), so the config never imports what it configures. The
@@ -110,8 +128,8 @@ class InfotaxisSettings(_Model):
     tau: Positive | None = None  # s
     params_file: str | None = None
     sensor_radius_m: Positive = 0.1
-    cell_m: Annotated[float, Field(gt=0, le=10)] = 1.0
-    update_every_steps: Annotated[int, Field(ge=1, le=100)] | None = None
+    cell_m: Annotated[float, Strict(), Field(gt=0, le=10)] = 1.0
+    update_every_steps: Annotated[int, Strict(), Field(ge=1, le=100), INTEGRAL] | None = None
 
     @model_validator(mode="after")
     def _all_or_none(self) -> InfotaxisSettings:
@@ -132,14 +150,14 @@ class ExperimentConfig(_Model):
     algorithm: Literal["sgp", "g1", "gr", "gh"] = "g1"
     environment: Annotated[str, Field(min_length=1)] = "stable"
     start: Annotated[str, Field(min_length=1)] = "corner"
-    robots: Annotated[int, Field(ge=1, le=64)] = 1
+    robots: Annotated[int, Strict(), Field(ge=1, le=64), INTEGRAL] = 1
     primitives: Literal["osl", "osl_team"] = "osl"
     fitness: Literal["F1", "F2", "F3"] = "F2"
-    evaluations: Annotated[int, Field(ge=1, le=100)] = 3
-    population: Annotated[int, Field(ge=10, le=100_000)] = 500
-    generations: Annotated[int, Field(ge=1, le=100_000)] = 100
-    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
-    instance_pool: Annotated[int, Field(ge=1, le=10_000)] = 30
+    evaluations: Annotated[int, Strict(), Field(ge=1, le=100), INTEGRAL] = 3
+    population: Annotated[int, Strict(), Field(ge=10, le=100_000), INTEGRAL] = 500
+    generations: Annotated[int, Strict(), Field(ge=1, le=100_000), INTEGRAL] = 100
+    seed: Annotated[int, Strict(), Field(ge=0, le=MAX_SEED), INTEGRAL] = 0
+    instance_pool: Annotated[int, Strict(), Field(ge=1, le=10_000), INTEGRAL] = 30
     # a trial's evaluation e starts from the same poses (and motion noise) in every
     # generation ("per_trial": one instance per trial, differing in the robots' initial
     # pose, thesis 4.2.1.2), or from new ones for each individual and generation
@@ -150,13 +168,13 @@ class ExperimentConfig(_Model):
     # ("intron_free": more hits, but intron removal runs on the coordinator, about 0.3 ms
     # a tree); "off" evaluates everything; docs/fidelity.md, "The evaluation cache"
     evaluation_cache: Literal["genome", "intron_free", "off"] = "genome"
-    validation_instances: Annotated[int, Field(ge=1, le=10_000)] = 30
+    validation_instances: Annotated[int, Strict(), Field(ge=1, le=10_000), INTEGRAL] = 30
     mutation: Literal["chapter3", "chapter4"] = "chapter4"
-    crossover_rate: Annotated[float, Field(ge=0, le=1)] = 0.7
-    mutation_rate: Annotated[float, Field(ge=0, le=1)] = 0.3
-    elite_size: Annotated[int, Field(ge=0, le=1000)] = 3
-    init_max_depth: Annotated[int, Field(ge=2, le=17)] = 6
-    ga_mutation_rate: Annotated[float, Field(ge=0, le=1)] = 0.01  # per gene, EI/IDB
+    crossover_rate: Annotated[float, Strict(), Field(ge=0, le=1)] = 0.7
+    mutation_rate: Annotated[float, Strict(), Field(ge=0, le=1)] = 0.3
+    elite_size: Annotated[int, Strict(), Field(ge=0, le=1000), INTEGRAL] = 3
+    init_max_depth: Annotated[int, Strict(), Field(ge=2, le=17), INTEGRAL] = 6
+    ga_mutation_rate: Annotated[float, Strict(), Field(ge=0, le=1)] = 0.01  # per gene, EI/IDB
     infotaxis: InfotaxisSettings = InfotaxisSettings()
 
     @field_validator("method")

@@ -22,6 +22,7 @@ from services.api._openapi import operation_id
 from services.api._routes_campaigns import router as campaigns_router
 from services.api._routes_misc import router as misc_router
 from services.api._routes_runs import router as runs_router
+from services.api._schema_rules import install_schema_rules
 from services.api._service import RunService
 from services.api._settings import Settings
 from services.api._validations import ValidationService
@@ -91,4 +92,5 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
     # every path no API route takes is a dashboard file; an API path asked with another
     # method is the route's 405 (a catch-all mount would take it as a file instead)
     app.router.default = StaticFiles(directory=DASHBOARD_DIR, html=True)
+    install_schema_rules(app, settings.configs)
     return app

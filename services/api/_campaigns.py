@@ -1,12 +1,9 @@
 """The service layer of /api/campaigns: campaigns checked before they start, then read.
 
-A campaign is refused (422, naming the field) when its config does not validate,
-when it asks for more trials than ``max_campaign_runs`` (cells × trials, counted from
-its factors' level counts before any cell is built: a 10 kB body can ask for millions),
-when its base or a params_file is
-not a config the server may read by name (bundled, or in a config dir; never a path),
-or when one of its cells would be refused as a run (budget, scenario, engine:
-RunService.check), so nothing starts that cannot finish.
+A campaign is refused (422, naming the field) when its body is
+(services.api._campaign_body: its config, size, base, names and cells), or when one of
+its cells would be refused as a run (budget, scenario, engine: RunService.check), so
+nothing starts that cannot finish.
 """
 
 from __future__ import annotations
@@ -15,15 +12,12 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
-
 from common.campaign import (
-    CampaignConfig,
     analyse_campaign,
     rows_csv,
     write_campaign_report,
 )
-from common.config import ConfigError, format_validation_error
+from services.api._campaign_body import parsed_campaign
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
 from services.campaigns import CampaignManager, RemoteCampaigns
@@ -43,35 +37,17 @@ class CampaignService:
         self.max_runs = max_runs
 
     def create(self, body: Any) -> CampaignRecord:
-        config = self._parsed(body)
-        try:
-            cells = config.cells(configs=self.runs.configs)
-        except (ConfigError, ValueError) as err:
-            raise InvalidError(str(err), ["body"], kind="campaign_invalid") from None
+        config, cells = parsed_campaign(body, self.runs.configs, self.max_runs)
         for cell in cells:
             try:
                 self.runs.check(cell.experiment)
             except InvalidError as err:
-                err.errors[0]["msg"] = f"cell {cell.index} ({cell.label}): {err}"
+                problem = err.errors[0]
+                problem["msg"] = f"cell {cell.index} ({cell.label}): {err}"
+                if problem["type"] not in ("run_too_large", "no_room_for_variation"):
+                    problem["type"] = "campaign_rules"
                 raise
         return self.manager.submit(config.frozen(self.runs.configs))
-
-    def _parsed(self, body: Any) -> CampaignConfig:
-        if not isinstance(body, dict):
-            raise InvalidError("a campaign is a JSON object (docs/campaigns.md)", ["body"],
-                               type(body).__name__, kind="type_error")
-        try:
-            config = CampaignConfig.model_validate(body)
-        except ValidationError as err:
-            raise InvalidError(format_validation_error(err, "body"), ["body"],
-                               kind="campaign_invalid") from None
-        size = config.size()  # from the level counts: before any cell is built
-        if size.trial_count > self.max_runs:
-            raise InvalidError(f"{size}, over the limit of {self.max_runs} (setting "
-                               "max_campaign_runs, env PLUMEFORGE_MAX_CAMPAIGN_RUNS)",
-                               ["body"], {"cells": size.cells, "trials": size.trials},
-                               kind="campaign_too_large")
-        return config
 
     def list_campaigns(self, status: str | None) -> list[CampaignRecord]:
         if status is not None and status not in CAMPAIGN_STATUSES:

@@ -18,7 +18,8 @@ __all__ = ["CHANGING", "READING", "errors", "links", "operation_id", "run_links"
 _WHY = {
     400: "the body could not be read (not UTF-8)",
     401: "a missing or wrong Bearer token (only when PLUMEFORGE_API_TOKEN is set)",
-    404: "an unknown run, generation, individual, trajectory, validation or config",
+    404: "an unknown run, generation, individual, trajectory, validation or config; for a "
+         "run's best (and a validation of it), a run without a committed generation yet",
     409: "a transition the run's state forbids",
     413: "the body is over max_body_bytes (PLUMEFORGE_MAX_BODY_BYTES)",
     422: "a bad body, query or path value, naming the field",

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Path, Query, Request, Response
+from fastapi import APIRouter, Body, Path, Request, Response
 
 from services.api._campaigns import CampaignService
 from services.api._openapi import CHANGING, READING, errors
-from services.api._params import empty_is_none
-from services.store import CAMPAIGN_STATUSES
+from services.api._params import CampaignStatusFilter, empty_is_none
 
 __all__ = ["router"]
 
@@ -38,9 +37,8 @@ def create_campaign(request: Request, campaign: Annotated[dict[str, Any], Body(
 
 
 @router.get("", responses=errors(422))
-def list_campaigns(request: Request, status: Annotated[str | None, Query(
-        max_length=32, description=f"one of {', '.join(CAMPAIGN_STATUSES)}; empty or absent: "
-        "every campaign")] = None) -> list[dict[str, Any]]:
+def list_campaigns(request: Request, status: CampaignStatusFilter = None
+                   ) -> list[dict[str, Any]]:
     svc = _campaigns(request)
     return [svc.out(c) for c in svc.list_campaigns(empty_is_none(status))]
 

@@ -22,7 +22,9 @@ from services.api._params import (
     Generation,
     GenerationFilter,
     Index,
+    KindFilter,
     RunId,
+    RunStatusFilter,
     ValidationId,
     empty_is_none,
 )
@@ -40,7 +42,6 @@ from services.api._schemas import (
 )
 from services.api._service import RunService
 from services.api._validations import ValidationService
-from services.store import RUN_STATUSES
 
 __all__ = ["router"]
 
@@ -62,9 +63,10 @@ def _validations(request: Request) -> ValidationService:
 
 @router.post("", status_code=201, response_model=RunOut, responses={
     **errors(*READING, 422),
+    # not best_of_run nor start_validation: they need a committed generation (404 before)
     **links(201, "the run, created and started", **run_links(
         "get_run", "pause_run", "resume_run", "cancel_run", "delete_run", "generations",
-        "best_of_run", "trajectories", "list_validations", "start_validation"))})
+        "trajectories", "list_validations"))})
 def create_run(request: Request,
                experiment: Annotated[ExperimentIn, Body(openapi_examples={
                    "small": {"summary": "a small GSynGP run", "value": SMALL_RUN}})],
@@ -81,9 +83,7 @@ def create_run(request: Request,
     **links(200, "a page of runs, oldest first",
             **run_links("get_run", run_id="$response.body#/runs/0/run_id"))})
 async def list_runs(request: Request,
-              status: Annotated[str | None, Query(max_length=32, description="one of "
-                                                  f"{', '.join(RUN_STATUSES)}; empty or absent: "
-                                                  "every run")] = None,
+              status: RunStatusFilter = None,
               tag: Annotated[str | None, Query(max_length=32, description="only runs with "
                                                "this tag; empty or absent: every run")] = None,
               offset: Annotated[int, Query(ge=0, le=MAX_INDEX)] = 0,
@@ -196,8 +196,7 @@ def individual(request: Request, run_id: RunId, generation: Generation,
         "run_id": THIS_RUN, "kind": "$response.body#/0/kind",
         "generation": "$response.body#/0/generation", "index": "$response.body#/0/index"}})})
 def trajectories(request: Request, run_id: RunId, generation: GenerationFilter = None,
-                 kind: Annotated[str | None, Query(max_length=32, description="best or "
-                                                   "validation; empty or absent: both")] = None
+                 kind: KindFilter = None
                  ) -> list[dict[str, Any]]:
     """What is stored: the best of each generation, and the final validation's instances."""
     return clean([trajectory_out(t) for t in

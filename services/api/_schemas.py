@@ -13,9 +13,9 @@ import math
 from functools import lru_cache
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
-from common.config import ExperimentConfig, InfotaxisSettings
+from common.config import INTEGRAL, ExperimentConfig, InfotaxisSettings
 from common.evolution import method_class
 from services.store import (
     MAX_TAGS,
@@ -137,13 +137,14 @@ class ValidationRequest(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    instances: int = Field(30, ge=1, le=1000, description="instances 0..N-1")
-    controller: str | None = Field(None, max_length=100_000,
+    instances: Annotated[int, Strict(), Field(ge=1, le=1000, description="instances "
+                                              "0..N-1"), INTEGRAL] = 30
+    controller: str | None = Field(None, min_length=1, max_length=100_000,
                                    description="hand-edited controller text (the run's "
                                    "primitive set; for EI/IDB runs the line Infotaxis(Df = …, "
                                    "R = …, tau = …)); default: the run's best individual")
-    generation: int | None = Field(None, ge=0, le=MAX_INDEX, description="best of this "
-                                   "generation")
+    generation: Annotated[int, Strict(), Field(ge=0, le=MAX_INDEX), INTEGRAL] | None = Field(
+        None, description="best of this generation")
 
 
 def finite(x: float | None) -> float | None:

@@ -111,7 +111,9 @@ class RunService:
         except ValueError as err:
             elite = "no room for variation" in str(err)
             raise InvalidError(str(err), ["body", "elite_size"] if elite else ["body"],
-                               exp.elite_size if elite else None) from None
+                               exp.elite_size if elite else None,
+                               kind="no_room_for_variation" if elite else "value_error"
+                               ) from None
 
     @staticmethod
     def _check_scenario(exp: ExperimentConfig) -> None:

@@ -86,3 +86,60 @@ def test_a_config_the_engine_refuses_is_422_not_a_failed_run(client: httpx.Clien
     (problem,) = r.json()["detail"]
     assert problem["loc"] == ["body", "elite_size"] and problem["input"] == 30, problem
     assert "no room for variation" in problem["msg"], problem
+
+
+@pytest.mark.parametrize(("path", "body", "loc", "kind"), [
+    ("/api/runs", experiment(name="b", population=True), ["body", "population"], "int_type"),
+    ("/api/runs", experiment(name="b", ga_mutation_rate=False), ["body", "ga_mutation_rate"],
+     "float_type"),
+    ("/api/runs", experiment(name="b", seed=True), ["body", "seed"], "int_type"),
+    ("/api/runs", experiment(name="b", population=30.5), ["body", "population"], "int_type"),
+    ("/api/runs", experiment(name="b", population="30"), ["body", "population"], "int_type"),
+    ("/api/runs", experiment(name="b", method="gpi", infotaxis={"df": True, "r": 1, "tau": 1}),
+     ["body", "infotaxis", "df"], "float_type"),
+    ("/api/runs/{rid}/validations", {"instances": True}, ["body", "instances"], "int_type"),
+    ("/api/runs/{rid}/validations", {"generation": False}, ["body", "generation"], "int_type"),
+])
+def test_a_boolean_is_no_number(client: httpx.Client, finished_run: dict[str, Any], path: str,
+                                body: dict[str, Any], loc: list[str], kind: str) -> None:
+    r = client.post(path.format(rid=finished_run["run_id"]), json=body)
+    if r.status_code == 201:  # the fault: `true` taken as 1
+        client.post(f"/api/runs/{r.json()['run_id']}/cancel")
+    assert r.status_code == 422, (body, r.status_code, r.text[:300])
+    problem = next(p for p in r.json()["detail"] if p["loc"] == loc)
+    assert problem["type"] == kind, problem
+
+
+def test_a_campaigns_numbers_are_strict_too(client: httpx.Client) -> None:
+    r = client.post("/api/campaigns", json={"name": "b", "trials": True,
+                                            "factors": {"algorithm": ["g1", "sgp"]}})
+    assert r.status_code == 422 and "trials = True" in r.text, r.text[:300]
+    r = client.post("/api/campaigns", json={"name": "b", "factors": {
+        "algorithm": ["g1"]}, "set": {"population": True}})
+    assert r.status_code == 422 and "population = True" in r.text, r.text[:300]
+
+
+def test_an_integer_is_still_a_float(client: httpx.Client) -> None:
+    """JSON's 1 for a rate of 1.0, as configs/*.yaml write them too."""
+    r = client.post("/api/runs", json=experiment(name="ints", crossover_rate=1,
+                                                 ga_mutation_rate=0, mutation_rate=0))
+    assert r.status_code == 201, r.text[:300]
+    assert r.json()["experiment"]["crossover_rate"] == 1.0
+    client.post(f"/api/runs/{r.json()['run_id']}/cancel")
+
+
+def test_no_validation_error_echoes_a_document_or_its_ctx(client: httpx.Client) -> None:
+    """A missing field's `input` would be the whole body; a rule's `ctx` can carry anything
+    (a JSON error carries the whole text it parsed)."""
+    body = {"population": 30, "description": "a document the client sent" * 10}
+    r = client.post("/api/runs", json=body)
+    assert r.status_code == 422, r.text[:300]
+    problems = r.json()["detail"]
+    missing = next(p for p in problems if p["loc"] == ["body", "name"])
+    assert missing["type"] == "missing" and missing["input"] is None, missing
+    assert all(set(p) == {"loc", "msg", "type", "input"} for p in problems), problems
+    r = client.post("/api/runs", json=experiment(name="x", crossover_rate=2))
+    (problem,) = r.json()["detail"]
+    assert problem["input"] == 2 and "ctx" not in problem, problem  # a scalar is echoed
+    long = client.post("/api/runs", json=experiment(name="x", start="s" * 1000))
+    assert all(len(str(p["input"])) <= 203 for p in long.json()["detail"]), long.text[:300]
