@@ -31,18 +31,34 @@ levels) with `set` changed, e.g. the thesis's G1to3, G1's controllers on three r
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    TypeAdapter,
+    ValidationError,
+    model_validator,
+)
 
 from common.config import (
+    INTEGRAL,
+    LOCAL_CONFIGS,
+    MAX_SEED,
     ConfigError,
+    ConfigSource,
     ExperimentConfig,
+    InfotaxisSettings,
     format_validation_error,
     load_experiment,
+    method_names,
     parse_experiment,
     read_yaml_config,
 )
@@ -52,6 +68,7 @@ __all__ = [
     "CampaignCell",
     "CampaignConfig",
     "CampaignFields",
+    "CampaignSize",
     "Comparison",
     "Transfer",
     "check_comparisons",
@@ -134,8 +151,8 @@ class CampaignFields(_Model):
 
     name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_.-]+$")]
     description: str = ""
-    trials: Annotated[int, Field(ge=1, le=1000)] = 30
-    alpha: Annotated[float, Field(gt=0, lt=1)] = 0.05
+    trials: Annotated[int, Strict(), Field(ge=1, le=1000), INTEGRAL] = 30
+    alpha: Annotated[float, Strict(), Field(gt=0, lt=1)] = 0.05
     normality: Literal["ks", "ks_raw", "lilliefors", "shapiro"] = "ks"
     # Wilcoxon p-values: the normal approximation, as the thesis's tables (docs/campaigns.md)
     wilcoxon: Literal["approx", "exact", "auto"] = "approx"
@@ -166,7 +183,8 @@ class CampaignConfig(CampaignFields):
     base: str | dict[str, Any] = "quick"  # an experiment: a bundled name, a path, a mapping
     set: dict[str, Any] = Field(default_factory=dict)  # fields every cell changes in `base`
     factors: dict[str, Levels]
-    first_seed: Annotated[int, Field(ge=0, le=2**62)] = 0
+    # trial s's seed, first_seed + s, is an experiment's seed (at most MAX_SEED)
+    first_seed: Annotated[int, Strict(), Field(ge=0, le=MAX_SEED - 999), INTEGRAL] = 0
     transfers: dict[str, dict[str, Transfer]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
@@ -186,10 +204,20 @@ class CampaignConfig(CampaignFields):
         return METRICS
 
 
-    def frozen(self) -> CampaignConfig:
+    def frozen(self, configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
         """The campaign with its base experiment written out (what a report or the store
         keeps, so it does not depend on a bundled file later)."""
-        return self.model_copy(update={"base": self.base_experiment().model_dump(mode="json")})
+        return self.model_copy(update={
+            "base": self.base_experiment(configs).model_dump(mode="json")})
+
+    def size(self) -> CampaignSize:
+        """How many cells and trials the campaign has, from its factors' level counts alone
+        (nothing is built: a small body may ask for millions of cells)."""
+        counts = {factor: len(self._evolved_labels(factor)) for factor in self.factors}
+        evolved = math.prod(counts.values())
+        transfer = sum(len(transfers) * evolved // counts[factor]
+                       for factor, transfers in self.transfers.items() if factor in counts)
+        return CampaignSize(evolved, transfer, self.trials)
 
     def _check_transfers(self) -> None:
         for factor, transfers in self.transfers.items():
@@ -213,10 +241,12 @@ class CampaignConfig(CampaignFields):
         """The factor's levels: the evolved ones, then its transfers."""
         return self._evolved_labels(factor) + list(self.transfers.get(factor, {}))
 
-    def cells(self, base: ExperimentConfig | None = None) -> list[CampaignCell]:
+    def cells(self, base: ExperimentConfig | None = None,
+              configs: ConfigSource = LOCAL_CONFIGS) -> list[CampaignCell]:
         """Every evolved cell, factors varying slowest-first in their order, then every
-        transfer cell; each validated."""
-        base_exp = base if base is not None else self.base_experiment()
+        transfer cell; each validated (the base, and each cell's params_file, found by
+        `configs`)."""
+        base_exp = base if base is not None else self.base_experiment(configs)
         start = {**base_exp.model_dump(), **self.set}
         cells = []
         for index, combo in enumerate(itertools.product(*(self._overlays(f)
@@ -226,10 +256,12 @@ class CampaignConfig(CampaignFields):
             data = start
             for _, overlay in combo:
                 data = _merged(data, overlay)
-            cells.append(CampaignCell(index, labels, _validated(self, index, labels, data)))
-        return cells + self._transfer_cells(cells)
+            cells.append(CampaignCell(index, labels,
+                                      _validated(self, index, labels, data, configs)))
+        return cells + self._transfer_cells(cells, configs)
 
-    def _transfer_cells(self, evolved: list[CampaignCell]) -> list[CampaignCell]:
+    def _transfer_cells(self, evolved: list[CampaignCell],
+                        configs: ConfigSource) -> list[CampaignCell]:
         out: list[CampaignCell] = []
         for factor, transfers in self.transfers.items():
             for label, transfer in transfers.items():
@@ -238,14 +270,19 @@ class CampaignConfig(CampaignFields):
                     labels = {**source.labels, factor: label}
                     data = _merged(source.experiment.model_dump(), transfer.set)
                     out.append(CampaignCell(index, labels,
-                                            _validated(self, index, labels, data),
+                                            _validated(self, index, labels, data, configs),
                                             source=source.index))
         return out
 
-    def base_experiment(self) -> ExperimentConfig:
+    def base_experiment(self, configs: ConfigSource = LOCAL_CONFIGS) -> ExperimentConfig:
+        """The base experiment: a config `configs` finds by name (or path, locally), or the
+        mapping given."""
         if isinstance(self.base, str):
-            return load_experiment(self.base)
-        return parse_experiment(self.base, f"campaign {self.name}: base")
+            try:
+                return load_experiment(self.base, configs)
+            except ConfigError as err:
+                raise ConfigError(f"campaign {self.name}: base: {err}") from None
+        return parse_experiment(self.base, f"campaign {self.name}: base", configs)
 
     def _overlays(self, factor: str) -> Iterator[tuple[str, dict[str, Any]]]:
         levels = self.factors[factor]
@@ -254,6 +291,35 @@ class CampaignConfig(CampaignFields):
         else:
             for value in levels:
                 yield str(value), {factor: value}
+
+
+@dataclass(frozen=True)
+class CampaignSize:
+    """A campaign's cells (evolved, and transfer cells, which validate instead of
+    evolving) and the trials of each."""
+
+    evolved: int
+    transfer: int
+    trials: int
+
+    @property
+    def cells(self) -> int:
+        return self.evolved + self.transfer
+
+    @property
+    def runs(self) -> int:
+        """The runs it evolves: evolved cells × trials."""
+        return self.evolved * self.trials
+
+    @property
+    def trial_count(self) -> int:
+        """Every trial, evolved or transfer (a transfer's trial is a validation)."""
+        return self.cells * self.trials
+
+    def __str__(self) -> str:
+        cells = (f"{self.evolved} evolved + {self.transfer} transfer cells"
+                 if self.transfer else f"{self.evolved} cells")
+        return f"{cells} × {self.trials} trials = {self.trial_count} trials"
 
 
 @dataclass(frozen=True)
@@ -291,13 +357,51 @@ def _check_levels(factor: str, levels: Levels) -> None:
                          "overlays ({label: {field: value}}) for anything else")
     elif len({str(v) for v in levels}) != len(levels):
         raise ValueError(f"factors.{factor}: levels repeat")
+    else:
+        for value in levels:
+            _check_value(f"factors.{factor}", ExperimentConfig, factor, value)
 
 
 def _check_fields(where: str, overlay: Mapping[str, Any]) -> None:
-    for key in overlay:
+    for key, value in overlay.items():
         if key not in _EXPERIMENT_FIELDS or key in ("name", "seed"):
             raise ValueError(f"{where}.{key}: not an experiment field a campaign sets "
                              "(name and seed are the campaign's)")
+        _check_value(f"{where}.{key}", ExperimentConfig, key, value)
+
+
+def _check_value(where: str, model: type[BaseModel], field: str, value: Any) -> None:
+    """ValueError unless `value` is one the field takes on its own: every value a campaign
+    gives is one, even where a later factor's level replaces it. A string to fill
+    (``{field}``) is checked once filled, in its cell; a description is the cell's own."""
+    if field == "description" or (isinstance(value, str) and "{" in value):
+        return
+    if field == "infotaxis" and model is ExperimentConfig:
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{where}: give a mapping of Infotaxis fields")
+        for key, sub in value.items():
+            if key not in InfotaxisSettings.model_fields:
+                raise ValueError(f"{where}.{key}: not an Infotaxis field")
+            _check_value(f"{where}.{key}", InfotaxisSettings, key, sub)
+        return
+    try:
+        _adapter(model, field).validate_python(value)
+    except ValidationError as err:
+        raise ValueError(f"{where} = {value!r}: {err.errors()[0]['msg']}") from None
+    if model is ExperimentConfig and field == "method" and value not in method_names():
+        raise ValueError(f"{where} = {value!r}: unknown method; allowed: "
+                         f"{', '.join(method_names())}")
+
+
+@cache
+def _adapter(model: type[BaseModel], field: str) -> TypeAdapter[Any]:
+    """A validator of one field of `model`: its type and constraints, without the model's
+    rules between fields."""
+    info = model.model_fields[field]
+    annotation: Any = info.annotation
+    if info.metadata:
+        annotation = Annotated[(annotation, *info.metadata)]
+    return TypeAdapter(annotation)
 
 
 def _merged(data: Mapping[str, Any], overlay: Mapping[str, Any]) -> dict[str, Any]:
@@ -325,7 +429,7 @@ def _filled(value: Any, fields: Mapping[str, Any]) -> Any:
 
 
 def _validated(campaign: CampaignConfig, index: int, labels: Mapping[str, str],
-               data: dict[str, Any]) -> ExperimentConfig:
+               data: dict[str, Any], configs: ConfigSource) -> ExperimentConfig:
     where = f"campaign {campaign.name}, cell {index} ({', '.join(labels.values())})"
     data = {**_filled({k: v for k, v in data.items() if k != "description"}, data),
             "name": f"{campaign.name}-c{index}", "seed": campaign.first_seed,
@@ -334,21 +438,25 @@ def _validated(campaign: CampaignConfig, index: int, labels: Mapping[str, str],
     infotaxis = data.get("infotaxis")
     if isinstance(infotaxis, dict) and infotaxis.get("params_file"):
         data["infotaxis"] = {**infotaxis, "df": None, "r": None, "tau": None}
-    return parse_experiment(data, where)
+    return parse_experiment(data, where, configs)
 
 
-def parse_campaign(data: Any, source: str = "<campaign>") -> CampaignConfig:
+def parse_campaign(data: Any, source: str = "<campaign>",
+                   configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
     """A campaign from a mapping; ConfigError naming `source` and every bad field (its
-    cells are expanded and validated too, so a bad level fails here, not mid-campaign)."""
+    cells are expanded and validated too, so a bad level fails here, not mid-campaign; the
+    base and each params_file found by `configs`)."""
     try:
         campaign = CampaignConfig.model_validate(data)
     except ValidationError as err:
         raise ConfigError(format_validation_error(err, source)) from None
-    campaign.cells()
+    campaign.cells(configs=configs)
     return campaign
 
 
-def load_campaign(name_or_path: str | Path) -> CampaignConfig:
-    """A bundled campaign by name (configs/campaigns/NAME.yaml) or any YAML file by path."""
-    path, data = read_yaml_config(name_or_path, "campaigns")
-    return parse_campaign(data, str(path))
+def load_campaign(name_or_path: str | Path,
+                  configs: ConfigSource = LOCAL_CONFIGS) -> CampaignConfig:
+    """A bundled campaign by name (configs/campaigns/NAME.yaml) or any YAML file by path
+    (LOCAL_CONFIGS; `configs` says what else)."""
+    shown, data = read_yaml_config(name_or_path, "campaigns", configs)
+    return parse_campaign(data, shown, configs)

@@ -16,11 +16,13 @@ from services.api._campaigns import CampaignService
 from services.api._catalog import Catalog
 from services.api._errors import install_error_handlers
 from services.api._events import EventHub
+from services.api._hosts import AllowedHosts
 from services.api._limits import BodyLimit
 from services.api._openapi import operation_id
 from services.api._routes_campaigns import router as campaigns_router
 from services.api._routes_misc import router as misc_router
 from services.api._routes_runs import router as runs_router
+from services.api._schema_rules import install_schema_rules
 from services.api._service import RunService
 from services.api._settings import Settings
 from services.api._validations import ValidationService
@@ -39,11 +41,16 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
 
     `campaigns` follows the campaigns (`plumeforge up` makes and starts one, so they go on
     without the API too); without it the app makes one and starts it with the app.
+
+    What a submitted experiment or campaign may name (a base, a params_file) is
+    ``settings.configs``: bundled configs and files of ``settings.config_dirs``, by name
+    only. Requests for another host than ``settings.hosts`` get a 400 (services.api._hosts).
     """
-    runs = RunService(coordinator, settings.max_run_evaluations)
+    runs = RunService(coordinator, settings.max_run_evaluations, settings.configs)
     validations = ValidationService(runs, settings.validation_threads)
     manager: CampaignManager | RemoteCampaigns = (
-        campaigns or CampaignManager(coordinator, settings.campaign_concurrency))
+        campaigns or CampaignManager(coordinator, settings.campaign_concurrency,
+                                     configs=settings.configs))
     hub = EventHub(coordinator)
 
     @asynccontextmanager
@@ -77,11 +84,13 @@ def create_app(settings: Settings, coordinator: CoordinatorApi,
     # Level 1, not starlette's 9: a 21 kB runs list takes 0.04 ms instead of 0.16 ms (34 kB
     # of generations: 0.05 instead of 0.45) for a body 14 % larger (1.5 kB instead of 1.35)
     app.add_middleware(GZipMiddleware, minimum_size=4096, compresslevel=1)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)  # outermost: first
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AllowedHosts, hosts=settings.hosts)  # outermost: first
     app.include_router(runs_router)
     app.include_router(campaigns_router)
     app.include_router(misc_router)
     # every path no API route takes is a dashboard file; an API path asked with another
     # method is the route's 405 (a catch-all mount would take it as a file instead)
     app.router.default = StaticFiles(directory=DASHBOARD_DIR, html=True)
+    install_schema_rules(app, settings.configs)
     return app

@@ -1,9 +1,9 @@
 """The service layer of /api/campaigns: campaigns checked before they start, then read.
 
-A campaign is refused (422, naming the field) when its config does not validate,
-when it asks for more runs than ``max_campaign_runs``, or when one of its cells
-would be refused as a run (budget, scenario, engine: RunService.check), so nothing
-starts that cannot finish.
+A campaign is refused (422, naming the field) when its body is
+(services.api._campaign_body: its config, size, base, names and cells), or when one of
+its cells would be refused as a run (budget, scenario, engine: RunService.check), so
+nothing starts that cannot finish.
 """
 
 from __future__ import annotations
@@ -13,16 +13,14 @@ from pathlib import Path
 from typing import Any
 
 from common.campaign import (
-    CampaignConfig,
     analyse_campaign,
-    parse_campaign,
     rows_csv,
     write_campaign_report,
 )
-from common.config import ConfigError
+from services.api._campaign_body import parsed_campaign
 from services.api._errors import ConflictError, InvalidError, NotFoundError
 from services.api._service import RunService
-from services.campaigns import CampaignManager, RemoteCampaigns, evolved_runs
+from services.campaigns import CampaignManager, RemoteCampaigns
 from services.store import CAMPAIGN_STATUSES, CampaignRecord, StoreError
 
 __all__ = ["CampaignService"]
@@ -39,31 +37,17 @@ class CampaignService:
         self.max_runs = max_runs
 
     def create(self, body: Any) -> CampaignRecord:
-        config = self._parsed(body)
-        cells = config.cells()
-        runs = evolved_runs(config)
-        if runs > self.max_runs:
-            raise InvalidError(f"{runs // config.trials} evolved cells × {config.trials} "
-                               f"trials = {runs} runs, over the limit of "
-                               f"{self.max_runs} (setting max_campaign_runs)",
-                               ["body", "trials"], config.trials, kind="campaign_too_large")
+        config, cells = parsed_campaign(body, self.runs.configs, self.max_runs)
         for cell in cells:
             try:
                 self.runs.check(cell.experiment)
             except InvalidError as err:
-                err.errors[0]["msg"] = f"cell {cell.index} ({cell.label}): {err}"
+                problem = err.errors[0]
+                problem["msg"] = f"cell {cell.index} ({cell.label}): {err}"
+                if problem["type"] not in ("run_too_large", "no_room_for_variation"):
+                    problem["type"] = "campaign_rules"
                 raise
-        return self.manager.submit(config)
-
-    @staticmethod
-    def _parsed(body: Any) -> CampaignConfig:
-        if not isinstance(body, dict):
-            raise InvalidError("a campaign is a JSON object (docs/campaigns.md)", ["body"],
-                               type(body).__name__, kind="type_error")
-        try:
-            return parse_campaign(body, "body")
-        except (ConfigError, ValueError) as err:
-            raise InvalidError(str(err), ["body"], kind="campaign_invalid") from None
+        return self.manager.submit(config.frozen(self.runs.configs))
 
     def list_campaigns(self, status: str | None) -> list[CampaignRecord]:
         if status is not None and status not in CAMPAIGN_STATUSES:

@@ -27,14 +27,14 @@ import logging
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from common.campaign import CampaignCell, CampaignConfig
+from common.config import LOCAL_CONFIGS, ConfigSource
 from services.campaigns._runner import (
     CampaignProgress,
     Row,
-    evolved_runs,
     transfer_row,
     transfers_of,
     trial_row,
@@ -53,8 +53,14 @@ class CampaignManager:
     """Submit, follow, cancel and read campaigns over one coordinator."""
 
     def __init__(self, coordinator: CoordinatorApi, concurrency: int = 4,
-                 on_event: Callable[[str, dict[str, Any]], None] | None = None) -> None:
+                 on_event: Callable[[str, dict[str, Any]], None] | None = None,
+                 configs: ConfigSource | None = None) -> None:
+        """`configs` finds the names a campaign gives (its base, each cell's params_file):
+        by default names only, of the bundled configs, as for a campaign that came over the
+        API (`plumeforge up` adds its --config-dir directories; `campaign run --local`
+        passes LOCAL_CONFIGS, paths allowed)."""
         self.coordinator = coordinator
+        self.configs = configs if configs is not None else ConfigSource.names_only()
         self.store = coordinator.store
         self.concurrency = max(1, concurrency)
         self._on_event = on_event  # default: the coordinator's event stream
@@ -95,8 +101,9 @@ class CampaignManager:
     def submit(self, config: CampaignConfig) -> CampaignRecord:
         """Store the campaign (its base experiment written out) and start its trials."""
         now = time.time()
-        record = CampaignRecord(uuid.uuid4().hex[:12], config.name,
-                                config.frozen().model_dump(mode="json"), "running", now, now)
+        frozen = config.frozen(self.configs).model_dump(mode="json")
+        record = CampaignRecord(uuid.uuid4().hex[:12], config.name, frozen, "running", now,
+                                now)
         self.store.create_campaign(record)
         self._follow(record.campaign_id)
         return record
@@ -125,7 +132,7 @@ class CampaignManager:
     def rows(self, campaign_id: str) -> list[Row]:
         """One row per submitted trial, in (trial, cell) order (metrics once finished)."""
         config = self.config(campaign_id)
-        cells = config.cells()
+        cells = config.cells(configs=self.configs)
         keyed = []
         for link in self.store.list_campaign_runs(campaign_id):
             for cell in [cells[link.cell], *transfers_of(cells, cells[link.cell])]:
@@ -153,7 +160,7 @@ class CampaignManager:
     def progress(self, campaign_id: str) -> dict[str, Any]:
         """Runs done of the total, evaluations per second and ETA (while followed here)."""
         config = self.config(campaign_id)
-        total = evolved_runs(config)
+        total = config.size().runs
         links = self.store.list_campaign_runs(campaign_id)
         statuses = [self.store.get_run(link.run_id).status for link in links]
         done = sum(s not in _LIVE for s in statuses)
@@ -185,7 +192,7 @@ class CampaignManager:
 
     def _drive(self, campaign_id: str) -> None:
         config = self.config(campaign_id)
-        cells = config.cells()
+        cells = config.cells(configs=self.configs)
         linked = {(link.cell, link.trial): link.run_id
                   for link in self.store.list_campaign_runs(campaign_id)}
         todo = [(cell, trial) for trial in range(config.trials) for cell in cells
@@ -197,6 +204,7 @@ class CampaignManager:
             self._progress[campaign_id] = progress
         while (todo or live) and not self._stop.is_set():
             if self.store.get_campaign(campaign_id).status != "running":
+                self._cancel_live(live)  # a trial this thread started as it was cancelled
                 return
             while todo and len(live) < self.concurrency:
                 cell, trial = todo[0]
@@ -218,6 +226,14 @@ class CampaignManager:
         if not self._stop.is_set() and not todo and not live:
             self.store.set_campaign_status(campaign_id, "finished")
             self._event(campaign_id, "campaign_status", status="finished")
+
+    def _cancel_live(self, run_ids: Iterable[str]) -> None:
+        """Cancel those of `run_ids` still queued or running: cancel() cancels the runs
+        linked when it is called, and a trial started meanwhile is linked after."""
+        for run_id in run_ids:
+            if self.store.get_run(run_id).status in _LIVE:
+                with contextlib.suppress(CoordinatorError):  # it ended meanwhile
+                    self.coordinator.cancel(run_id)
 
     def _start_trial(self, campaign_id: str, config: CampaignConfig, cell: CampaignCell,
                      trial: int) -> str | None:
@@ -252,7 +268,7 @@ def run_campaign(coordinator: CoordinatorApi, campaign: CampaignConfig, concurre
                  on_progress: Callable[[dict[str, Any]], None] | None = None) -> list[Row]:
     """Run a whole campaign on `coordinator` and return its rows in (trial, cell) order;
     `on_progress` gets :meth:`CampaignManager.progress` every 0.2 s and at the end."""
-    manager = CampaignManager(coordinator, concurrency)
+    manager = CampaignManager(coordinator, concurrency, configs=LOCAL_CONFIGS)
     campaign_id = manager.submit(campaign).campaign_id
     try:
         while manager.busy():

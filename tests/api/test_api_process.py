@@ -15,6 +15,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from tests.api.stack import api_process as _api_process
 from tests.api.stack import experiment, running_stack
 from tests.services.procs import PLUMEFORGE, free_port, stop
 
@@ -28,16 +29,6 @@ def _cmdline(pid: int) -> bytes:
         return Path(f"/proc/{pid}/cmdline").read_bytes()
     except OSError:
         return b""
-
-
-def _api_process(up: int) -> int | None:
-    """The API's process: the child of up's fork server (multiprocessing's; up's other
-    children are the spawned workers and multiprocessing's resource tracker)."""
-    servers = [c for c in _children(up) if b"multiprocessing.forkserver" in _cmdline(c)]
-    assert len(servers) <= 1, servers
-    found = [c for s in servers for c in _children(s)]
-    assert len(found) <= 1, found
-    return found[0] if found else None
 
 
 def _workers(up: int) -> list[int]:
