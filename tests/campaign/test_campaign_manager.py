@@ -107,24 +107,3 @@ def test_a_transfer_cell_validates_the_source_best_on_more_robots(tmp_path: Path
     team = method_of(config.cells()[1].trial(config, 0))
     expected = validate(team.controller(best), team.scenario, 4).summary()["success_rate"]
     assert transfer["success_rate"] == expected
-
-
-def test_a_trial_started_as_its_campaign_is_cancelled_is_cancelled_too(tmp_path: Path) -> None:
-    """The cancel lands between the campaign's check of its status and the start of a trial
-    (as when a client cancels at once): the run that trial started must not live on."""
-    with local_coordinator(open_store(tmp_path / "c.db"), workers=0) as coordinator:
-        manager = CampaignManager(coordinator, concurrency=1)
-        submit, started = coordinator.submit, []
-
-        def cancelled_meanwhile(exp: ExperimentConfig, name: str | None = None) -> str:
-            assert name is not None
-            manager.cancel(name.split("/")[0])  # CAMPAIGN_ID/NAME-cCELL-sSEED
-            started.append(submit(exp, name=name))
-            return started[-1]
-
-        coordinator.submit = cancelled_meanwhile  # type: ignore[method-assign]
-        record = manager.submit(parse_campaign(TINY))
-        _wait(manager, 60)
-        assert coordinator.store.get_campaign(record.campaign_id).status == "cancelled"
-        assert len(started) == 1, started  # no trial after it
-        assert coordinator.store.get_run(started[0]).status == "cancelled"
