@@ -18,14 +18,13 @@ from typing import Any
 import pytest
 
 from common.config import load_experiment
-from common.evolution import method_of, population_sha256
-from services.store import open_store
 from tests.services.procs import (
     Up,
     cache_hits_per_generation,
     local_reference,
     spawn,
     stop,
+    stored_outcome,
     wait_for,
     write_experiment,
 )
@@ -99,13 +98,7 @@ def test_dishonest_and_garbage_workers_are_quarantined_and_the_run_is_unchanged(
         for p in procs:
             stop(p)
         up.close()
-    engine = method_of(load_experiment(path))
-    store = open_store(up.db)
-    try:
-        state = engine.loads(store.get_run(run_id).engine_state or b"")
-    finally:
-        store.close()
-    assert population_sha256(engine, state) == reference["population_sha256"]
+    assert stored_outcome(up.db, run_id)["population_sha256"] == reference["population_sha256"]
 
 
 def test_a_patient_liar_caught_late_leaves_the_run_as_an_honest_run(tmp_path: Path) -> None:
@@ -138,10 +131,4 @@ def test_a_patient_liar_caught_late_leaves_the_run_as_an_honest_run(tmp_path: Pa
         for p in procs:
             stop(p)
         up.close()
-    engine = method_of(load_experiment(path))
-    store = open_store(up.db)
-    try:
-        state = engine.loads(store.get_run(run_id).engine_state or b"")
-    finally:
-        store.close()
-    assert population_sha256(engine, state) == reference["population_sha256"]
+    assert stored_outcome(up.db, run_id)["population_sha256"] == reference["population_sha256"]
